@@ -11,6 +11,7 @@ Public API (contract: ``observer-interface.md`` of the coordination notes)::
 - :mod:`models.observer.landings`: landing cycles from weight on wheels (bounces, touch-and-go).
 - :mod:`models.observer.kinematics`: airframe motion from the record (attitude, rates, CG acceleration).
 - :mod:`models.observer.simulation`: free phase until wheel spin-up, then prescribed airframe motion.
+- :mod:`models.observer.uncertainty`: Monte Carlo over parameter uncertainty, P5/P50/P95 bands.
 """
 
 from models.observer.definition import AircraftDefinition, aircraft_definition_from_dict, load_aircraft_definition
@@ -23,16 +24,32 @@ from models.observer.result import (
     ObserverError,
     ObserverOptions,
 )
+from models.observer.uncertainty import (
+    Band,
+    ParameterSample,
+    UncertainLoads,
+    UncertaintySpecification,
+    load_uncertainty_specification,
+    observe_uncertainty,
+    prediction_band,
+)
 
 __all__ = [
     "OBSERVER_VERSION",
     "AircraftDefinition",
+    "Band",
     "GearLoads",
     "ObservedLanding",
     "ObservedLoads",
     "ObserverError",
     "ObserverOptions",
+    "ParameterSample",
+    "UncertainLoads",
+    "UncertaintySpecification",
     "aircraft_definition_from_dict",
     "load_aircraft_definition",
+    "load_uncertainty_specification",
     "observe",
+    "observe_uncertainty",
+    "prediction_band",
 ]

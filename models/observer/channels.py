@@ -10,6 +10,7 @@ in the quality report.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -108,6 +109,15 @@ class FlightChannels:
 
     def __contains__(self, name: str) -> bool:
         return name in self.series
+
+    def with_offsets(self, offsets: dict[str, float]) -> FlightChannels:
+        """A copy with the constant ``offsets`` (SI, per channel name) subtracted: the channels corrected for
+        known biases (recorded = true + bias); channels not recorded are left out."""
+        series = {
+            n: dataclasses.replace(s, values=s.values - offsets[n]) if n in offsets else s
+            for n, s in self.series.items()
+        }
+        return dataclasses.replace(self, series=series)
 
     def quality(self) -> dict[str, Any]:
         """JSON-safe summary: missing optional channels, invalid samples and spikes bridged, rates."""

@@ -144,7 +144,18 @@ def observe(flight: FlightData, aircraft: AircraftDefinition, options: ObserverO
     """Observed axle loads of every landing cycle in ``flight`` (see :class:`ObservedLoads`)."""
     options = options or ObserverOptions()
     check_options(options)
-    channels = read_channels(flight, aircraft)
+    return observe_channels(read_channels(flight, aircraft), aircraft, options)
+
+
+def observe_channels(
+    channels: FlightChannels,
+    aircraft: AircraftDefinition,
+    options: ObserverOptions,
+    mass_scale: float = 1.0,
+    cg_offset: float = 0.0,
+) -> ObservedLoads:
+    """:func:`observe` on channels already read (``read_channels``); the touchdown mass is the recorded
+    gross weight x ``mass_scale``, the CG the recorded one + ``cg_offset`` (fraction of MAC)."""
     wow = [channels[aircraft.weight_on_wheels[p]] for p in MAIN_GEAR_POSITIONS]
     cycles, starts_on_ground = landing_cycles(wow, options.bounce_gap)
     record_start = max(channels[n].time[0] for n in (*MOTION_CHANNELS, names.GROUNDSPEED, names.VERTICAL_SPEED))
@@ -156,7 +167,9 @@ def observe(flight: FlightData, aircraft: AircraftDefinition, options: ObserverO
     for cycle in cycles:
         if cycle.touchdown_time >= record_end:
             continue
-        landing, report = _observe_landing(channels, aircraft, options, cycle, record_start, record_end)
+        landing, report = _observe_landing(
+            channels, aircraft, options, cycle, (record_start, record_end), (mass_scale, cg_offset)
+        )
         landings.append(landing)
         reports.append(report)
     quality["landings"] = reports
@@ -187,12 +200,14 @@ def _observe_landing(
     aircraft: AircraftDefinition,
     options: ObserverOptions,
     cycle: LandingCycle,
-    record_start: float,
-    record_end: float,
+    record_span: tuple[float, float],
+    mass_correction: tuple[float, float],
 ) -> tuple[ObservedLanding, dict]:
     touchdown = cycle.touchdown_time
-    mass = float(channels[names.GROSS_WEIGHT].at(touchdown))
-    cg_mac = (
+    record_start, record_end = record_span
+    mass_scale, cg_offset = mass_correction
+    mass = mass_scale * float(channels[names.GROSS_WEIGHT].at(touchdown))
+    cg_mac = cg_offset + (
         float(channels[names.CENTER_OF_GRAVITY].at(touchdown))
         if names.CENTER_OF_GRAVITY in channels
         else aircraft.default_cg_mac

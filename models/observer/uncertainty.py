@@ -1,0 +1,298 @@
+"""Monte Carlo over parameter uncertainty: P5/P50/P95 bands of the observed loads (issue 9, beyond the paper).
+
+The uncertainty specification (``data/uncertainty_v1.json``, :func:`load_uncertainty_specification`) gives,
+per parameter, the range of the true value's deviation from what the observer assumes: gear flexibility,
+strut gas temperature, spring and damping laws, tyre friction, stiffness and damping, accelerometer
+position, channel biases, gross weight and CG. :func:`observe_uncertainty` observes a flight once with the
+nominal parameters and once per drawn :class:`ParameterSample`; the QAR channels are decoded and checked
+once and reused by every sample (per sample only the gear forces, the Pinocchio model for that mass/CG,
+~4 ms, and the recorded motion are rebuilt, against ~0.25 s for the re-simulation itself).
+
+Bands are distribution-free prediction intervals (:func:`prediction_band`): for ``n`` samples the order
+statistics ``x_(k)`` and ``x_(n+1-k)``, ``k = floor(0.05 (n + 1))``, which hold a further draw from the
+same distribution with probability ``(n + 1 - 2k) / (n + 1)`` >= 0.9 for n >= 19 (n = 19: min and max).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from models.flight_data import FlightData
+from models.flight_data.parameters import to_si_factor
+from models.gear.definition import GearDefinition, GearParameters
+from models.observer.channels import read_channels
+from models.observer.definition import DATA_DIR, AircraftDefinition
+from models.observer.observation import check_options, observe_channels
+from models.observer.result import ObservedLoads, ObserverError, ObserverOptions
+
+DEFAULT_UNCERTAINTY = DATA_DIR / "uncertainty_v1.json"
+FORMAT = "gearlife-observer-uncertainty"
+#: nominal coverage of a prediction band (P5 to P95)
+BAND_COVERAGE = 0.9
+#: axes of a 3-vector parameter (``"axes": 3``)
+AXES = ("x", "y", "z")
+
+
+@dataclass(frozen=True)
+class UncertainValue:
+    """One drawn quantity: ``key`` (``parameter`` or ``parameter.component``), ``kind`` ``"scale"`` or
+    ``"offset"``, uniform on [``low``, ``high``] in ``unit``."""
+
+    key: str
+    parameter: str
+    kind: str
+    low: float
+    high: float
+    unit: str
+
+
+@dataclass(frozen=True)
+class UncertaintySpecification:
+    """Ranges of the uncertain parameters (see the module docstring); ``document`` is the JSON."""
+
+    name: str
+    version: str
+    values: tuple[UncertainValue, ...]
+    document: dict[str, Any]
+
+    @property
+    def parameters(self) -> list[str]:
+        """Parameter names, in file order."""
+        return list(dict.fromkeys(v.parameter for v in self.values))
+
+    def only(self, *parameters: str) -> UncertaintySpecification:
+        """The specification restricted to ``parameters`` (single-parameter studies)."""
+        unknown = set(parameters) - set(self.parameters)
+        if unknown:
+            raise ObserverError(f"uncertainty specification: unknown parameter(s) {sorted(unknown)}")
+        kept = tuple(v for v in self.values if v.parameter in parameters)
+        return dataclasses.replace(self, values=kept)
+
+    def draw(self, n: int, seed: int) -> list[ParameterSample]:
+        """``n`` independent samples, each value uniform on its range (reproducible from ``seed``)."""
+        rng = np.random.default_rng(seed)
+        low = np.array([v.low for v in self.values])
+        high = np.array([v.high for v in self.values])
+        drawn = rng.uniform(low, high, size=(n, low.size))
+        return [ParameterSample({v.key: float(x) for v, x in zip(self.values, row)}) for row in drawn]
+
+
+def uncertainty_specification_from_dict(document: dict[str, Any]) -> UncertaintySpecification:
+    """Parse a specification object (format ``gearlife-observer-uncertainty`` version 1)."""
+    if document.get("format") != FORMAT or document.get("format_version") != 1:
+        raise ObserverError(f"uncertainty specification: format must be {FORMAT!r} version 1")
+    values = []
+    for name, entry in document.get("parameters", {}).items():
+        kind = entry.get("kind")
+        if kind not in ("scale", "offset"):
+            raise ObserverError(f"uncertainty specification: {name}.kind must be 'scale' or 'offset'")
+        if "channels" in entry:
+            components = {c: (r["low"], r["high"], r["unit"]) for c, r in entry["channels"].items()}
+        elif entry.get("axes") == 3:
+            components = {a: (entry["low"], entry["high"], entry.get("unit", "")) for a in AXES}
+        else:
+            components = {"": (entry["low"], entry["high"], entry.get("unit", ""))}
+        for component, (low, high, unit) in components.items():
+            key = f"{name}.{component}" if component else name
+            if not (math.isfinite(low) and math.isfinite(high) and low <= high):
+                raise ObserverError(f"uncertainty specification: {key} needs finite low <= high")
+            values.append(UncertainValue(key, name, kind, float(low), float(high), str(unit)))
+    return UncertaintySpecification(
+        str(document.get("name", "")), str(document.get("version", "")), tuple(values), document
+    )
+
+
+def load_uncertainty_specification(path: str | Path | None = None) -> UncertaintySpecification:
+    """Read a specification JSON (default: the shipped narrow-body's, ``data/uncertainty_v1.json``)."""
+    path = Path(path or DEFAULT_UNCERTAINTY)
+    try:
+        document = json.loads(path.read_text())
+    except (OSError, ValueError):
+        raise ObserverError(f"uncertainty specification {path.name}: not found or not JSON") from None
+    return uncertainty_specification_from_dict(document)
+
+
+def _times(value: float | None, factor: float) -> float | None:
+    """``value * factor``; None (parameter not used by the model) stays None."""
+    return None if value is None else value * factor
+
+
+@dataclass(frozen=True)
+class ParameterSample:
+    """One draw: ``values`` key -> deviation of the truth from the nominal (a factor for ``scale`` keys, an
+    addition in the key's unit for ``offset`` keys; absent keys are nominal)."""
+
+    values: dict[str, float]
+
+    def scale(self, key: str) -> float:
+        return self.values.get(key, 1.0)
+
+    def offset(self, key: str) -> float:
+        return self.values.get(key, 0.0)
+
+    def gear_definition(self, nominal: GearDefinition) -> GearDefinition:
+        """The gear definition with this sample's strut, flexibility and tyre changes on every gear."""
+        mains = {name: self._gear(g) for name, g in nominal.main_gears.items()}
+        return dataclasses.replace(nominal, main_gears=mains, nose_gear=self._gear(nominal.nose_gear))
+
+    def _gear(self, gear: GearParameters) -> GearParameters:
+        spring, damping = self.scale("strut_spring"), self.scale("strut_damping")
+        strut = gear.shock_absorber
+        if strut.model == "physical":
+            strut = dataclasses.replace(
+                strut,
+                gas_pressure_extended=_times(strut.gas_pressure_extended, spring),
+                discharge_coefficient=_times(strut.discharge_coefficient, 1.0 / math.sqrt(damping)),
+            )
+        else:
+            strut = dataclasses.replace(
+                strut,
+                spring_table_force=tuple(spring * f for f in strut.spring_table_force),
+                spring_preload=_times(strut.spring_preload, spring),
+                spring_stiffness=_times(strut.spring_stiffness, spring),
+                compression_damping=tuple(damping * c for c in strut.compression_damping),
+                rebound_damping=tuple(damping * c for c in strut.rebound_damping),
+            )
+        flexibility, k = gear.flexibility, self.scale("gear_flexibility")
+        if flexibility is not None and flexibility.model == "tables":
+            table = (k * np.asarray(flexibility.stiffness_table, dtype=float)).tolist()
+            flexibility = dataclasses.replace(flexibility, stiffness_table=tuple(table))
+        elif flexibility is not None:
+            flexibility = dataclasses.replace(
+                flexibility,
+                bending_stiffness_fore_aft=_times(flexibility.bending_stiffness_fore_aft, k),
+                bending_stiffness_lateral=_times(flexibility.bending_stiffness_lateral, k),
+                torsional_stiffness=_times(flexibility.torsional_stiffness, k),
+            )
+        tyre, friction, stiffness = gear.tyre, self.scale("tyre_friction"), self.scale("tyre_stiffness")
+        tyre = dataclasses.replace(
+            tyre,
+            friction_static=friction * tyre.friction_static,
+            friction_sliding=friction * tyre.friction_sliding,
+            vertical_stiffness=stiffness * tyre.vertical_stiffness,
+            longitudinal_slip_stiffness=stiffness * tyre.longitudinal_slip_stiffness,
+            cornering_stiffness=stiffness * tyre.cornering_stiffness,
+            vertical_damping=self.scale("tyre_damping") * tyre.vertical_damping,
+        )
+        return dataclasses.replace(gear, shock_absorber=strut, flexibility=flexibility, tyre=tyre)
+
+    @property
+    def imu_shift(self) -> np.ndarray:
+        """True minus defined accelerometer position (3,), m, datum axes."""
+        return np.array([self.offset(f"imu_position.{a}") for a in AXES])
+
+    def aircraft(self, nominal: AircraftDefinition) -> AircraftDefinition:
+        """The aircraft definition as this sample has it (``sha256`` stays the nominal's)."""
+        return dataclasses.replace(
+            nominal, gear=self.gear_definition(nominal.gear), imu_position=nominal.imu_position + self.imu_shift
+        )
+
+    def options(self, nominal: ObserverOptions) -> ObserverOptions:
+        """Observer options with the strut gas temperature of this sample."""
+        return dataclasses.replace(
+            nominal, ambient_temperature=nominal.ambient_temperature + self.offset("strut_temperature")
+        )
+
+    def channel_biases(self, units: dict[str, str]) -> dict[str, float]:
+        """Channel name -> bias in SI for the recorded channels (``units``: name -> the spec's unit)."""
+        prefix = "sensor_offsets."
+        return {
+            key[len(prefix) :]: value * to_si_factor(units[key])
+            for key, value in self.values.items()
+            if key.startswith(prefix)
+        }
+
+
+@dataclass(frozen=True)
+class Band:
+    """P5, P50 (median), P95 of a quantity over the samples (see :func:`prediction_band`)."""
+
+    p5: float
+    p50: float
+    p95: float
+
+    def holds(self, value: float) -> bool:
+        """True if ``value`` lies in [P5, P95]."""
+        return self.p5 <= value <= self.p95
+
+
+def prediction_band(values: Iterable[float]) -> Band:
+    """Distribution-free prediction band of finite ``values``: ``x_(k)``, median, ``x_(n+1-k)`` with
+    ``k = max(1, floor(0.05 (n + 1)))`` (module docstring); NaN for no values."""
+    x = np.sort(np.asarray([v for v in values if math.isfinite(v)], dtype=float))
+    if x.size == 0:
+        return Band(math.nan, math.nan, math.nan)
+    k = max(1, int(math.floor(0.5 * (1.0 - BAND_COVERAGE) * (x.size + 1) + 1e-9)))
+    return Band(float(x[k - 1]), float(np.median(x)), float(x[x.size - k]))
+
+
+@dataclass(frozen=True)
+class UncertainLoads:
+    """Nominal observation, the drawn samples and their observations (None where a sample could not be
+    observed: :class:`ObserverError`), and the process time of the samples, s."""
+
+    nominal: ObservedLoads
+    samples: list[ParameterSample]
+    observations: list[ObservedLoads | None]
+    specification: str
+    cpu_s: float
+
+    @property
+    def observed(self) -> list[ObservedLoads]:
+        """The samples' observations that succeeded."""
+        return [o for o in self.observations if o is not None]
+
+    def peak_band(self, landing: int, position: str, component: str) -> Band:
+        """Band of the peak of ``component`` (``"Fz"``...) of gear ``position`` in landing ``landing``:
+        per sample the extreme of the nominal peak's sign (signs cannot swap between samples)."""
+        k = ("Fx", "Fy", "Fz", "Mx", "My", "Mz").index(component)
+        sign = math.copysign(1.0, self.nominal.landings[landing].gears[position].peaks[component][0])
+        return prediction_band(
+            sign * float((sign * o.landings[landing].gears[position].axle_load[:, k]).max()) for o in self.observed
+        )
+
+
+def observe_uncertainty(
+    flight: FlightData,
+    aircraft: AircraftDefinition,
+    specification: UncertaintySpecification,
+    n: int,
+    seed: int,
+    options: ObserverOptions | None = None,
+) -> UncertainLoads:
+    """Observe ``flight`` nominally and for ``n`` parameter samples drawn from ``specification`` with
+    ``seed`` (see the module docstring). Cost ~ (n + 1) observations; ``n`` >= 19 for a 90 % band."""
+    if n < 0:
+        raise ObserverError("Monte Carlo sample count must be >= 0")
+    options = options or ObserverOptions()
+    check_options(options)
+    channels = read_channels(flight, aircraft)
+    nominal = observe_channels(channels, aircraft, options)
+    units = {v.key: v.unit for v in specification.values}
+    samples = specification.draw(n, seed)
+    observations: list[ObservedLoads | None] = []
+    start = time.process_time()
+    for sample in samples:
+        try:
+            observations.append(
+                observe_channels(
+                    channels.with_offsets(sample.channel_biases(units)),
+                    sample.aircraft(aircraft),
+                    sample.options(options),
+                    sample.scale("gross_weight"),
+                    sample.offset("center_of_gravity"),
+                )
+            )
+        except ObserverError:
+            observations.append(None)
+    label = f"{specification.name} v{specification.version}"
+    return UncertainLoads(nominal, samples, observations, label, time.process_time() - start)

@@ -1,0 +1,137 @@
+"""Monte Carlo over parameter uncertainty (models.observer.uncertainty): specification, samples, bands.
+
+The integration check simulates a truth whose tyres have 8 % less friction than the definition (inside the
+specification's +-10 %): the nominal observation misses its spin-up drag Fx by more than the observer's own
+error, the friction band holds it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from models.gear import LandingScenario, load_gear_definition, simulate_touchdown
+from models.observer import ObserverError, ObserverOptions, load_aircraft_definition
+from models.observer.channels import read_channels
+from models.observer.uncertainty import (
+    ParameterSample,
+    load_uncertainty_specification,
+    observe_uncertainty,
+    prediction_band,
+    uncertainty_specification_from_dict,
+)
+from models.synth import load_sensor_suite
+from models.synth.dataset import record_flight
+
+
+@pytest.fixture(scope="module")
+def spec():
+    return load_uncertainty_specification()
+
+
+def test_specification_lists_every_parameter_of_issue_9(spec):
+    assert set(spec.parameters) == {
+        "gear_flexibility",
+        "strut_temperature",
+        "strut_spring",
+        "strut_damping",
+        "tyre_friction",
+        "tyre_stiffness",
+        "tyre_damping",
+        "imu_position",
+        "sensor_offsets",
+        "gross_weight",
+        "center_of_gravity",
+    }
+    assert [v.key for v in spec.only("imu_position").values] == ["imu_position.x", "imu_position.y", "imu_position.z"]
+    with pytest.raises(ObserverError, match="unknown parameter"):
+        spec.only("wing_flex")
+    with pytest.raises(ObserverError, match="format"):
+        uncertainty_specification_from_dict({"format": "other"})
+
+
+def test_draws_are_reproducible_and_within_their_ranges(spec):
+    a, b = spec.draw(50, seed=3), spec.draw(50, seed=3)
+    assert a == b and a != spec.draw(50, seed=4)
+    for v in spec.values:
+        drawn = np.array([s.values[v.key] for s in a])
+        assert v.low <= drawn.min() and drawn.max() <= v.high and drawn.std() > 0.2 * (v.high - v.low)
+
+
+def test_sample_changes_the_named_parameters_only():
+    nominal = load_gear_definition()
+    sample = ParameterSample({"tyre_friction": 0.9, "strut_damping": 1.21, "gear_flexibility": 1.1})
+    changed = sample.gear_definition(nominal)
+    for name, gear in nominal.gears.items():
+        new = changed.gears[name]
+        assert new.tyre.friction_static == pytest.approx(0.9 * gear.tyre.friction_static)
+        assert new.tyre.vertical_stiffness == gear.tyre.vertical_stiffness
+        assert new.shock_absorber.discharge_coefficient == pytest.approx(
+            gear.shock_absorber.discharge_coefficient / 1.1
+        )
+        assert new.shock_absorber.gas_pressure_extended == gear.shock_absorber.gas_pressure_extended
+        if gear.flexibility is not None:
+            assert new.flexibility.torsional_stiffness == pytest.approx(1.1 * gear.flexibility.torsional_stiffness)
+    assert ParameterSample({}).gear_definition(nominal) == nominal
+    options = ParameterSample({"strut_temperature": -7.0}).options(ObserverOptions(ambient_temperature=290.0))
+    assert options.ambient_temperature == pytest.approx(283.0)
+
+
+def test_prediction_band_holds_a_further_draw_nine_times_in_ten():
+    """Exchangeable draws: the band of 19 holds the 20th with probability 18/20; np.percentile's P5-P95 of
+    19 would hold it only ~81 % of the time."""
+    rng = np.random.default_rng(11)
+    draws = rng.lognormal(size=(4000, 20))
+    held = [prediction_band(row[:19]).holds(row[19]) for row in draws]
+    assert np.mean(held) == pytest.approx(0.9, abs=0.015)
+    band = prediction_band(range(1, 40))
+    assert (band.p5, band.p50, band.p95) == (2.0, 20.0, 38.0)
+    assert np.isnan(prediction_band([]).p50)
+
+
+def test_channel_biases_are_removed_in_si(spec):
+    sample = ParameterSample({"sensor_offsets.Vertical Speed": 100.0, "sensor_offsets.Pitch": 0.1})
+    biases = sample.channel_biases({v.key: v.unit for v in spec.values})
+    assert biases["Vertical Speed"] == pytest.approx(0.508)
+    assert biases["Pitch"] == pytest.approx(np.deg2rad(0.1))
+
+
+SCENARIO = LandingScenario(
+    kind="level",
+    mass=56_000.0,
+    cg_mac=0.25,
+    pitch=np.deg2rad(6.0),
+    roll=0.0,
+    yaw=0.0,
+    groundspeed=62.0,
+    sink_speed=1.5,
+    duration=0.6,
+    seed=5150,
+)
+
+
+def test_friction_band_holds_a_truth_the_nominal_observer_misses(spec):
+    truth = ParameterSample({"tyre_friction": 0.92}).gear_definition(load_gear_definition())
+    sim = simulate_touchdown(SCENARIO, truth)
+    flight, _ = record_flight(sim, SCENARIO, load_sensor_suite(), truth.cg_from_datum(SCENARIO.cg_mac), rate=200.0)
+    options = ObserverOptions(ambient_temperature=SCENARIO.ambient_temperature)
+    loads = observe_uncertainty(flight, load_aircraft_definition(), spec.only("tyre_friction"), 19, 1, options)
+    assert len(loads.observed) == 19 and loads.cpu_s > 0
+    for position, true in sim.axle_load.items():
+        true_fx = true[:, 0].min()  # spin-up drag, aft (negative)
+        nominal_fx = loads.nominal.landings[0].gears[position].peaks["Fx"][0]
+        band = loads.peak_band(0, position, "Fx")
+        assert abs(nominal_fx - true_fx) > 0.03 * abs(true_fx), (position, nominal_fx, true_fx)
+        assert band.holds(true_fx) and band.p95 - band.p5 < 0.4 * abs(true_fx), (position, band, true_fx)
+
+
+def test_channels_with_offsets_subtract_the_bias():
+    definition = load_gear_definition()
+    sim = simulate_touchdown(dataclasses.replace(SCENARIO, duration=0.2), definition)
+    flight, _ = record_flight(sim, SCENARIO, load_sensor_suite(), definition.cg_from_datum(SCENARIO.cg_mac), rate=50.0)
+    channels = read_channels(flight, load_aircraft_definition())
+    shifted = channels.with_offsets({"Pitch": 0.01})
+    assert np.allclose(shifted["Pitch"].values, channels["Pitch"].values - 0.01)
+    assert shifted["Roll"] is channels["Roll"]

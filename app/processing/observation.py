@@ -32,11 +32,15 @@ class ProcessingInputError(ValueError):
 
 @dataclass(frozen=True)
 class GearLoadsRecord:
+    """One gear's stored axle loads: sample ``k`` at ``start_time_s + k / sample_rate_hz`` s from file start."""
+
     position: str
     storage_path: str
     sha256: str
     n_samples: int
     peaks: dict[str, dict[str, float]]
+    start_time_s: float
+    sample_rate_hz: float
 
 
 @dataclass(frozen=True)
@@ -77,6 +81,19 @@ def _finite(value: float, what: str) -> float:
     return value
 
 
+def time_axis(time: np.ndarray) -> tuple[float, float]:
+    """(first sample s, rate Hz) of the observer's evenly sampled load times ``time`` (s); a series of
+    fewer than two samples has the observer's output rate."""
+    from models.observer import ObserverOptions
+
+    if time.size < 2:
+        return (float(time[0]) if time.size else 0.0), ObserverOptions().output_rate
+    start, rate = float(time[0]), (time.size - 1) / float(time[-1] - time[0])
+    if not np.allclose(time, start + np.arange(time.size) / rate, rtol=0.0, atol=1e-9 * max(1.0, abs(time[-1]))):
+        raise RuntimeError("observed loads are not evenly sampled")
+    return start, rate
+
+
 def observe_flight(flight: FlightData, operator_id: int, storage_dir: Path, versions: Versions) -> ObservationRecord:
     """Run the loads observer on a decoded flight and store each gear's axle loads."""
     from models.observer import ObserverError, observe
@@ -93,7 +110,8 @@ def observe_flight(flight: FlightData, operator_id: int, storage_dir: Path, vers
         for position, loads in sorted(landing.gears.items()):
             path, sha256 = save_loads(storage_dir, operator_id, loads.axle_load)
             peaks = {name: {"value": float(v), "time_s": float(t)} for name, (v, t) in loads.peaks.items()}
-            gears.append(GearLoadsRecord(position, path, sha256, int(loads.axle_load.shape[0]), peaks))
+            start, rate = time_axis(loads.time)
+            gears.append(GearLoadsRecord(position, path, sha256, int(loads.axle_load.shape[0]), peaks, start, rate))
         landings.append(
             LandingRecord(
                 landing_index=index,
@@ -111,10 +129,18 @@ def observe_flight(flight: FlightData, operator_id: int, storage_dir: Path, vers
 
 def data_quality(flight: FlightData, aircraft: Any) -> dict[str, Any]:
     """The file's data-quality report against the observer's channel rates (models.flight_data.quality)."""
-    from models.observer.channels import OPTIONAL_RATES, REQUIRED_RATES, WEIGHT_ON_WHEELS_RATE
+    from models.observer.channels import channel_rates
 
-    required = {**REQUIRED_RATES, **{name: WEIGHT_ON_WHEELS_RATE for name in aircraft.weight_on_wheels.values()}}
-    return quality_report(flight, required_rates=required, optional_rates=OPTIONAL_RATES)
+    required, optional = channel_rates(aircraft)
+    return quality_report(flight, required_rates=required, optional_rates=optional)
+
+
+def observer_channels() -> list[str]:
+    """Names of the channels the observer reads (the only ones the worker decodes)."""
+    from models.observer.channels import channel_rates
+
+    required, optional = channel_rates(aircraft_definition())
+    return [*required, *optional]
 
 
 @dataclass(frozen=True)
@@ -142,7 +168,7 @@ class FlightOutcome:
 def process_file(inputs: FlightInputs) -> FlightOutcome:
     """Decode the file once, summarise it and (unless cached) observe its landings, which need the
     recording start to be placed in time."""
-    flight = read_flight_file(inputs.path, limits=inputs.limits, mapping=inputs.mapping)
+    flight = read_flight_file(inputs.path, limits=inputs.limits, mapping=inputs.mapping, parameters=observer_channels())
     summary = summarise_flight(flight.header())
     if inputs.cached:
         return FlightOutcome(summary, None)
@@ -220,6 +246,8 @@ def record_observation(
                     sha256=gear.sha256,
                     n_samples=gear.n_samples,
                     peaks=gear.peaks,
+                    start_time_s=gear.start_time_s,
+                    sample_rate_hz=gear.sample_rate_hz,
                 )
             )
     session.flush()

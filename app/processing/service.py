@@ -286,21 +286,8 @@ def flight_processing(session: Session, flight: Flight) -> FlightProcessing | No
     )
 
 
-def sample_times(n_samples: int, peaks: list[tuple[int, float]], default_step: float) -> np.ndarray:
-    """Times (s from file start) of a stored axle-load series from its peaks, (sample index, time s)
-    pairs: two at different indices fix the sample step (else ``default_step``), one anchors it."""
-    known = sorted(peaks)
-    step = default_step
-    if len(known) >= 2 and known[-1][0] != known[0][0]:
-        step = (known[-1][1] - known[0][1]) / (known[-1][0] - known[0][0])
-    anchor_index, anchor_time = known[0] if known else (0, 0.0)
-    return anchor_time + (np.arange(n_samples, dtype=np.float64) - anchor_index) * step
-
-
 def landing_loads(session: Session, operator_id: int, flight_id: int, landing_index: int) -> LandingLoads:
     """The stored axle loads of one landing of one of the operator's flights (404 otherwise)."""
-    from models.observer import ObserverOptions
-
     flight = get_flight(session, operator_id, flight_id)
     observation = find_observation(session, flight.id, current_versions())
     landing = (
@@ -320,13 +307,9 @@ def landing_loads(session: Session, operator_id: int, flight_id: int, landing_in
         select(ObservedGearLoads).where(ObservedGearLoads.landing_id == landing.id).order_by(ObservedGearLoads.position)
     ):
         loads = read_loads(storage, row.storage_path)
-        # each stored peak is the largest |load| of its component: its sample index pairs with its time
-        peaks = [
-            (int(np.abs(loads[:, k]).argmax()), float(row.peaks[name]["time_s"]))
-            for k, name in enumerate(("Fx", "Fy", "Fz", "Mx", "My", "Mz"))
-            if loads.shape[0] and name in row.peaks
-        ]
-        times = sample_times(loads.shape[0], peaks, 1.0 / ObserverOptions().output_rate)
+        if row.start_time_s is None:  # only observer-1.0 rows, which no longer match the versions in force
+            raise RuntimeError(f"gear loads {row.id} were stored without their time axis")
+        times = row.start_time_s + np.arange(loads.shape[0], dtype=np.float64) / row.sample_rate_hz
         columns = dict(zip(("Fx", "Fy", "Fz", "Mx", "My", "Mz"), loads.T.tolist()))
         gears.append(GearLoadSeries(position=row.position, time_s=times.tolist(), **columns))  # type: ignore[arg-type]
     return LandingLoads(

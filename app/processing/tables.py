@@ -114,7 +114,11 @@ class ObservedLanding(Base):
 
 
 class ObservedGearLoads(Base):
-    """Axle loads (n, 6) of one main gear during one landing, stored as a ``.npy`` file; peaks inline."""
+    """Axle loads (n, 6) of one main gear during one landing, stored as a ``.npy`` file; peaks inline.
+
+    Sample ``k`` is at ``start_time_s + k / sample_rate_hz`` s from the start of the recording
+    (``start_time_s`` is null only on rows stored by observer-1.0, before the time axis was kept).
+    """
 
     __tablename__ = "observed_gear_loads"
     __table_args__ = (UniqueConstraint("landing_id", "position"),)
@@ -125,5 +129,7 @@ class ObservedGearLoads(Base):
     storage_path: Mapped[str] = mapped_column(String(500))
     sha256: Mapped[str] = mapped_column(String(64))
     n_samples: Mapped[int]
+    start_time_s: Mapped[float | None]
+    sample_rate_hz: Mapped[float]
     #: component name -> {"value": signed peak (N or N·m), "time_s": s from file start}
     peaks: Mapped[dict[str, Any]] = mapped_column(JSON)

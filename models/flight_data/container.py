@@ -139,13 +139,15 @@ class FlightHeader:
 class FlightData:
     """A flight's recorded parameters plus file-level attributes (tail mark, start time, source...).
 
-    ``stated_duration`` (s) and ``notes`` as in :class:`FlightHeader`.
+    ``stated_duration`` (s) and ``notes`` as in :class:`FlightHeader`; ``recorded``, when a reader
+    kept only some parameters' samples (``parameters=``), the headers of every parameter of the file.
     """
 
     parameters: dict[str, Parameter] = field(default_factory=dict)
     attributes: dict[str, Any] = field(default_factory=dict)
     stated_duration: float | None = None
     notes: list[str] = field(default_factory=list)
+    recorded: dict[str, ParameterHeader] | None = None
 
     def add(self, parameter: Parameter) -> None:
         """Add a parameter; a second parameter of the same name is an error (a file must not repeat one)."""
@@ -154,9 +156,11 @@ class FlightData:
         self.parameters[parameter.name] = parameter
 
     def header(self) -> FlightHeader:
-        """The parameters' rates, offsets, units and sample counts, and the attributes."""
+        """The rates, offsets, units and sample counts of every parameter of the file, and the attributes."""
         return FlightHeader(
-            parameters={
+            parameters=dict(self.recorded)
+            if self.recorded is not None
+            else {
                 p.name: ParameterHeader(p.name, p.frequency, p.offset, p.units, p.data.size, p.values_mapping)
                 for p in self.parameters.values()
             },

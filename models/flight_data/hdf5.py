@@ -365,6 +365,8 @@ def _read(  # type: ignore[no-untyped-def]
             duration = _stated_duration(f, limits)
             if samples:
                 flight = FlightData(attributes=attributes, stated_duration=duration, notes=notes)
+                if only is not None:
+                    flight.recorded = {s.name: s.header for s in series}
                 for s in series:
                     if only is not None and s.name not in only:
                         continue

@@ -371,7 +371,14 @@ def read_csv(
     """Read a CSV flight file (either dialect) in one streaming pass; every error names the line it found it on.
     With ``only``, every column is checked but only those parameters' samples are kept."""
     table, attributes = _csv_blocks(Path(path), mapping, True, limits or ReadLimits(), only)
+    return _flight(table, attributes, only)
+
+
+def _flight(table: _Table, attributes: dict[str, Any], only: frozenset[str] | None) -> FlightData:
+    """The table's kept parameters; with ``only``, the headers of all of them as ``recorded``."""
     flight = FlightData(attributes=dict(attributes), notes=table.notes)
+    if only is not None:
+        flight.recorded = {h.name: h for h in table.headers()}
     for parameter in table.parameters():
         flight.add(parameter)
     return flight
@@ -551,10 +558,7 @@ def read_parquet(
     """Read a Parquet flight table one row group at a time (see the module docstring); with ``only``,
     every column is checked but only those parameters' samples are kept."""
     table, attributes = _parquet_blocks(Path(path), mapping, limits or ReadLimits(), True, only)
-    flight = FlightData(attributes=attributes, notes=table.notes)
-    for parameter in table.parameters():
-        flight.add(parameter)
-    return flight
+    return _flight(table, attributes, only)
 
 
 def read_parquet_header(

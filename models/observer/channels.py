@@ -154,12 +154,18 @@ def _series(flight: FlightData, name: str, unwrap: bool = False) -> tuple[Series
     return series, int((~valid).sum()), int(spiky.sum())
 
 
-def read_channels(flight: FlightData, aircraft: AircraftDefinition) -> FlightChannels:
-    """Check and convert the observer's channels of ``flight`` (see the module docstring)."""
+def channel_rates(aircraft: AircraftDefinition) -> tuple[dict[str, float], dict[str, float]]:
+    """The channels the observer reads, required and optional, each with its lowest accepted rate, Hz."""
     required = dict(REQUIRED_RATES)
     required.update({name: WEIGHT_ON_WHEELS_RATE for name in aircraft.weight_on_wheels.values()})
     optional = dict(OPTIONAL_RATES)
     optional.update({name: WHEEL_SPEED_RATE for names_ in aircraft.wheel_speeds.values() for name in names_})
+    return required, optional
+
+
+def read_channels(flight: FlightData, aircraft: AircraftDefinition) -> FlightChannels:
+    """Check and convert the observer's channels of ``flight`` (see the module docstring)."""
+    required, optional = channel_rates(aircraft)
     missing = [name for name in required if name not in flight]
     if missing:
         raise ObserverError(f"required channel(s) not recorded: {', '.join(repr(n) for n in missing)}")

@@ -9,8 +9,10 @@ import numpy as np
 
 from models.gear.result import AXLE_LOAD_COMPONENTS
 
-#: bump when observed loads change for the same input
-OBSERVER_VERSION = "observer-1.0"
+#: bump when the result changes for the same input (loads, or loads becoming an ObserverError): an
+#: observation stored under another version is not reused. 1.1: an implausible touchdown gross weight
+#: or CG is an ObserverError (1.0 turned it into loads)
+OBSERVER_VERSION = "observer-1.1"
 
 
 class ObserverError(ValueError):

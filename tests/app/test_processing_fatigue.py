@@ -27,6 +27,9 @@ T0 = datetime(2026, 1, 1, 6, 0, tzinfo=UTC)
 GROSS_WEIGHT = 60_000.0
 
 
+LOADS_RATE_HZ = 399 / 2.0  # touchdown_loads: 400 samples over 2 s
+
+
 def touchdown_loads(seed: int) -> np.ndarray:
     """A touchdown-like (n, 6) axle-load history: a spin-up/spring-back Fx, an Fz peak settling on the ground."""
     rng = np.random.default_rng(seed)
@@ -138,6 +141,8 @@ class Fleet:
                 sha256=digest,
                 n_samples=len(loads),
                 peaks={},
+                start_time_s=1.85,
+                sample_rate_hz=LOADS_RATE_HZ,
             )
         )
         self.session.commit()
@@ -385,7 +390,11 @@ def test_every_landing_of_a_file_is_a_flight_cycle_with_its_hard_landing_checks(
                 sink_speed,
                 1.3,
                 GROSS_WEIGHT,
-                [GearLoadsRecord("MLG-L", path, digest, len(history), peaks)],
+                [
+                    GearLoadsRecord(
+                        "MLG-L", path, digest, len(history), peaks, 600.0 * (index + 1) - 0.15, LOADS_RATE_HZ
+                    )
+                ],
             )  # fmt: skip
         )
     record_observation(

@@ -197,3 +197,4 @@ def test_only_the_wanted_parameters_are_kept(tmp_path, writer):
     flight = read_flight_file(path, parameters=[names.PITCH, "Yaw Rate"])
     assert list(flight.parameters) == [names.PITCH]
     assert flight[names.PITCH].data.size == 20 and flight.attributes["tailmark"] == "D-AGLA"
+    assert flight.header().parameters == read_flight_header(path).parameters  # every parameter's header, in order

@@ -90,7 +90,7 @@ def simulate_drop_test(
     def on_step(i: int, t: float, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> None:
         record["height"][i] = q[0]
         record["stroke"][i] = q[index.strut_q]
-        record["force"][i] = -forces.tau[index.strut_v]
+        record["force"][i] = forces.strut_force[0]
         record["deflection"][i] = forces.deflection.mean()
         record["load"][i] = forces.normal_force.sum()
 

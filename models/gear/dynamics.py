@@ -1,22 +1,23 @@
-"""Equations of motion and the integrators: ``ddq = aba(q, v, tau(q, v, t), fext(q, v))``.
+"""Equations of motion and the integrator: ``ddq = aba(q, v, tau(q, v, t), fext(q, v))``.
 
 ``GearDynamics`` composes a :class:`GearForces` (gear subsystem) with a base-force callback
 (airframe controllers and lift, or a drop-rig lift). ``integrate`` steps it on the
-configuration manifold (``pinocchio.integrate``) with semi-implicit (symplectic) Euler, one
-force evaluation per step, or classical RK4 (four).
+configuration manifold (``pinocchio.integrate``) with velocity Verlet, one force evaluation per
+step; the forces that depend on velocity (dampers, orifices, friction, slip) are evaluated at the
+predicted velocity ``v + h a`` (second order for them too).
 
-Choice, from the convergence study (tests/models/gear, bench/synth.py): the stiffest mode
-(wheel spin coupled with tyre slip and axle pitch, |lambda| ~ 1500-2000 1/s) makes
-semi-implicit Euler diverge at 1 ms (RK4 above ~1.3 ms). Default: semi-implicit Euler at 0.5 ms
-(one force evaluation per step, ~20 us with the compiled gear forces); its peaks are checked
-against a run at 1/8 of the step (tests/models/gear/test_physics.py). Without an explicit method,
-steps above 0.5 ms use RK4.
+Choice, from the convergence study (tests/models/gear/test_physics.py, bench/synth.py): v1.2's
+semi-implicit Euler at 0.4 ms is first order, its spin-up and spring-back peaks 0.5-0.95 % off a
+run at a 1/64 step (0.2 ms: 0.45 %), and it diverged at 1 ms. Velocity Verlet at the default
+0.8 ms keeps every peak of the bench scenarios within 0.4 % of a run at 0.05 ms (3 s touchdowns,
+level, limit, one-gear, crab, drift, rebound, rough runway) with half the force evaluations; it
+stays stable at 1.2 ms (within 1-6 %).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Literal, Protocol
+from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -24,17 +25,10 @@ import pinocchio as pin
 from models.gear.gear_forces import GearForces
 from models.gear.kernels import spatial_array
 
-#: default time step, s (semi-implicit Euler; see the module docstring)
-DEFAULT_TIME_STEP = 4.0e-4
-#: largest step given to semi-implicit Euler when no integrator is named; beyond it RK4 is used
-SYMPLECTIC_EULER_MAX_STEP = 5.0e-4
-
-Integrator = Literal["symplectic_euler", "rk4"]
-
-
-def default_integrator(time_step: float) -> Integrator:
-    """Semi-implicit Euler up to :data:`SYMPLECTIC_EULER_MAX_STEP`, RK4 for coarser steps (stability)."""
-    return "symplectic_euler" if time_step <= SYMPLECTIC_EULER_MAX_STEP else "rk4"
+#: default time step, s (velocity Verlet; see the module docstring)
+DEFAULT_TIME_STEP = 8.0e-4
+#: name of the integration scheme, recorded with results
+INTEGRATOR = "velocity_verlet"
 
 
 class BaseForces(Protocol):
@@ -80,50 +74,33 @@ def integrate(
     duration: float,
     time_step: float,
     on_step: StepCallback,
-    after_step: Callable[[float], None] | None = None,
-    method: Integrator | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Integrate from (q0, v0) over ``duration`` s with ``method`` (default
-    :func:`default_integrator`); returns the final (q, v).
+    """Integrate from (q0, v0) over ``duration`` s with velocity Verlet; returns the final (q, v).
 
-    ``on_step(i, t, q, v, a)`` runs right after the evaluation at the start of step ``i``
-    (state and acceleration at ``t``; the gear-force buffers then hold that state, e.g. for
-    ``rnea``); the tyre relaxation states advance in that evaluation (:meth:`GearForces.advance`);
-    ``after_step(t)`` runs after each completed step.
+    Per step ``h``: ``v' = v + h/2 a``, ``q+ = q (+) h v'``, ``a+ = a(q+, v' + h/2 a)`` (the velocity
+    predicted to first order, for the velocity-dependent forces), ``v+ = v' + h/2 a+``.
+    The strut damping is linearly implicit (:meth:`GearForces.implicit_strut_damping`).
+    ``on_step(i, t, q, v, a)`` runs right after the evaluation at step ``i`` (state and acceleration at
+    ``t``; the gear-force buffers then hold that evaluation, at ``q`` and the predicted velocity, which
+    differs from ``v`` by O(h^2): call ``rnea`` there). The tyre relaxation states advance once per step,
+    in that evaluation (:meth:`GearForces.advance`).
     """
-    method = method or default_integrator(time_step)
-    step = _rk4_step if method == "rk4" else _symplectic_euler_step
     h = time_step
+    model, forces = dynamics.model, dynamics.gear_forces
     q, v = q0.copy(), v0.copy()
     steps = int(round(duration / h))
-    for i in range(steps + 1):
-        t = i * h
-        if i > 0:
-            dynamics.gear_forces.advance(h)  # tyre relaxation states from t - h to t, in this evaluation
-        a = dynamics.acceleration(q, v, t)
-        on_step(i, t, q, v, a)
-        if i == steps:
-            break
-        q, v = step(dynamics, q, v, a, t, h)
-        if after_step is not None:
-            after_step(t + h)
+    a = dynamics.acceleration(q, v, 0.0)
+    on_step(0, 0.0, q, v, a)
+    forces.implicit_strut_damping(h)
+    try:
+        for i in range(1, steps + 1):
+            half = v + 0.5 * h * a
+            q = pin.integrate(model, q, h * half)
+            forces.advance(h)  # tyre relaxation states from t - h to t, in this evaluation
+            forces.previous_acceleration[:] = a
+            a = dynamics.acceleration(q, half + 0.5 * h * a, i * h)
+            v = half + 0.5 * h * a
+            on_step(i, i * h, q, v, a)
+    finally:
+        forces.implicit_strut_damping(0.0)
     return q, v
-
-
-def _symplectic_euler_step(dynamics: GearDynamics, q, v, a, t: float, h: float):
-    """``v+ = v + h a(q, v)``, ``q+ = q (+) h v+``."""
-    v = v + h * a
-    return pin.integrate(dynamics.model, q, h * v), v
-
-
-def _rk4_step(dynamics: GearDynamics, q, v, a1, t: float, h: float):
-    """Classical RK4 with the tangent increments composed at ``q``."""
-    model = dynamics.model
-    v2 = v + 0.5 * h * a1
-    a2 = dynamics.acceleration(pin.integrate(model, q, 0.5 * h * v), v2, t + 0.5 * h)
-    v3 = v + 0.5 * h * a2
-    a3 = dynamics.acceleration(pin.integrate(model, q, 0.5 * h * v2), v3, t + 0.5 * h)
-    v4 = v + h * a3
-    a4 = dynamics.acceleration(pin.integrate(model, q, h * v3), v4, t + h)
-    q = pin.integrate(model, q, h / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4))
-    return q, v + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)

@@ -92,6 +92,13 @@ class GearForces:
             self.fext.append(pin.Force.Zero())
         self._wheel_wrench = [self.fext[j].vector for j in self.wheel_joints]
         self.tau = np.zeros(model.nv)
+        #: per gear (gear order): strut force F_SA N and dF_SA/dv N s/m of the last evaluation
+        self.strut_out = np.zeros((len(gear_model.gears), 2))
+        self.strut_force = self.strut_out[:, 0]
+        #: h/2 of the integrator's linearly implicit strut damping (0: off), and the acceleration it uses
+        self.implicit_half_step = 0.0
+        self.previous_acceleration = np.zeros(model.nv)
+        self._armature = model.armature  # a view: written only while the implicit strut damping is on
         n = len(wheels)
         self._centre = np.zeros((3, n))
         self._rot = np.zeros((n, 3, 3))
@@ -256,9 +263,25 @@ class GearForces:
         circle; an unloaded tyre relaxes to zero. Lagging the force, not the slip, keeps the state bounded
         while the tyre slides (a lagged slip winds up to -1 during spin-up and holds the drag after the wheel
         has spun up). :func:`models.gear.dynamics.integrate` calls this before the evaluation at the start of
-        every step but the first; between advances the state is held (RK4 stages). A caller that never calls
+        every step but the first; between advances the state is held. A caller that never calls
         it gets the steady (unlagged) Fiala forces."""
         self._pending_step = time_step
+
+    def implicit_strut_damping(self, time_step: float) -> None:
+        """Make the strut damping of the following evaluations linearly implicit for steps of ``time_step`` s
+        (0: off, the model's armature cleared).
+
+        Velocity Verlet evaluates ``a+`` at the predicted velocity ``v*``; the recoil orifice and bearing
+        friction on the unsprung mass (``dF_SA/dv`` up to ~1e6 N s/m) then make a mode with ``h lambda`` > 2
+        at 0.8 ms, which alternates and grows. With the trapezoidal linearisation ``F(v+) = F(v*) + dF/dv
+        (v+ - v*)``, ``v+ - v* = h/2 (a+ - a)``, each strut's row of the equations of motion becomes
+        ``(M + h/2 dF/dv) a+ = f(v*) + h/2 dF/dv a`` (``a`` = :attr:`previous_acceleration`, the last step's):
+        an armature ``h/2 dF_SA/dv`` on the strut coordinate and a force on it, both internal to the strut
+        (momentum unchanged), O(h^2) in the force, so the scheme stays second order and the mode is damped
+        at any step (trapezoidal rule)."""
+        self.implicit_half_step = 0.5 * time_step
+        if time_step <= 0.0:
+            self._armature[:] = 0.0
 
     def _apply_contact_wrenches(self) -> None:
         """Contact force and moment as a wrench about each wheel joint origin, in its local frame."""
@@ -281,7 +304,7 @@ class GearForces:
 
         The bearing friction takes the axle wrench on the sliding tube: the flexibility joint forces
         ``K u + C u'`` (flexible gears) or the tyre wrench about the axle (rigid gears)."""
-        for name, index in self.gear_model.gears.items():
+        for g, (name, index) in enumerate(self.gear_model.gears.items()):
             stroke, stroke_rate = q[index.strut_q], v[index.strut_v]
             if index.flex_v is None:
                 fx, fy, _, mx, my, _ = self._rigid_axle_wrench(name)
@@ -290,7 +313,15 @@ class GearForces:
                 joint_force = k @ q[index.flex_q : index.flex_q + 5] + c @ v[index.flex_v : index.flex_v + 5]
                 self.tau[index.flex_v : index.flex_v + 5] = -joint_force
                 fx, fy, mx, my = joint_force[:4]
-            self.tau[index.strut_v] = -self.shock_absorbers[name].force(stroke, stroke_rate, fx, fy, mx, my)
+            shock_absorber = self.shock_absorbers[name]
+            force = shock_absorber.force(stroke, stroke_rate, fx, fy, mx, my)
+            derivative = shock_absorber.stroke_rate_derivative(stroke, stroke_rate, fx, fy, mx, my)
+            self.strut_out[g] = force, derivative
+            self.tau[index.strut_v] = -force
+            if self.implicit_half_step > 0.0:
+                implicit_damping = self.implicit_half_step * derivative
+                self._armature[index.strut_v] = implicit_damping
+                self.tau[index.strut_v] += implicit_damping * self.previous_acceleration[index.strut_v]
 
     def evaluate(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, pin.StdVec_Force]:
         """Gear generalized forces ``tau`` (nv,) and contact wrenches ``fext`` at state (q, v).
@@ -305,7 +336,8 @@ class GearForces:
                 q, v, self.tau, self._placements, self._velocities, self._fext_array, self._wheel_joint,
                 self._wheel_params, self._runway, self.force_lag, self._lag_input, self._pending_step,
                 self._wheel_out, self._gear_index, self._gear_params, self._spring, self._compression, self._recoil,
-                self._flex_table, self._wheel_gear,
+                self._flex_table, self._wheel_gear, self.strut_out,
+                (self.implicit_half_step, self._armature, self.previous_acceleration),
             )  # fmt: skip
             if self._pending_step > 0.0:
                 self._pending_step = 0.0

@@ -251,34 +251,53 @@ def relaxed(lagged: float, previous: float, current: float, speed: float, length
 
 
 @njit(cache=True)
-def strut_force(g, spring, compression, recoil, stroke: float, stroke_rate: float, fx, fy, mx, my) -> float:
+def strut_force(g, spring, compression, recoil, stroke: float, stroke_rate: float, fx, fy, mx, my):
     """Strut force ``F_SA`` (eq. 9) of gear parameters ``g`` (``STRUT_COLUMNS``) under the axle wrench
-    ``fx, fy, mx, my`` on the sliding tube, N; as ``ShockAbsorber.force``."""
+    ``fx, fy, mx, my`` on the sliding tube, N, and its derivative with respect to the stroke rate (axle
+    wrench held), N s/m; as ``ShockAbsorber.force`` and ``ShockAbsorber.stroke_rate_derivative``."""
     full, spacing = g[0], g[1]
     force = _lookup(spring, spacing, full, stroke)
     table = compression if stroke_rate > 0.0 else recoil
-    speed_term = abs(stroke_rate) if g[9] == 2.0 else 1.0
-    force += _lookup(table, spacing, full, stroke) * stroke_rate * speed_term
+    coefficient = _lookup(table, spacing, full, stroke)
+    if g[9] == 2.0:
+        force += coefficient * stroke_rate * abs(stroke_rate)
+        derivative = 2.0 * coefficient * abs(stroke_rate)
+    else:
+        force += coefficient * stroke_rate
+        derivative = coefficient
     lever = g[4] - stroke
     separation = g[3] + stroke
     upper_x, upper_y = (lever * fx - my) / separation, (mx + lever * fy) / separation
     bearings = math.hypot(upper_x, upper_y) + math.hypot(fx + upper_x, fy + upper_y)
-    force += g[2] * bearings * math.tanh(stroke_rate / g[5])
+    slip = math.tanh(stroke_rate / g[5])
+    force += g[2] * bearings * slip
+    derivative += g[2] * bearings * (1.0 - slip * slip) / g[5]
     if stroke < 0.0:
-        force += min(0.0, g[6] * stroke + g[7] * stroke_rate)
+        stop = g[6] * stroke + g[7] * stroke_rate
+        if stop < 0.0:
+            force += stop
+            derivative += g[7]
     elif stroke > full:
-        force += max(0.0, g[6] * (stroke - full) + g[7] * stroke_rate)
-    return force
+        stop = g[6] * (stroke - full) + g[7] * stroke_rate
+        if stop > 0.0:
+            force += stop
+            derivative += g[7]
+    return force, derivative
 
 
 @njit(cache=True)
 def gear_generalized_forces(
-    q, v, tau, placements, gear_index, gear_params, spring, compression, recoil, flex_table, wheel_gear, wheel_out
+    q, v, tau, placements, gear_index, gear_params, spring, compression, recoil, flex_table, wheel_gear, wheel_out,
+    strut_out, implicit,
 ):  # fmt: skip
-    """Strut force and flexibility forces ``-(K u + C u')`` into ``tau`` (``flex_table`` (gears, n, 5, 10) [K | C]).
+    """Strut force and flexibility forces ``-(K u + C u')`` into ``tau`` (``flex_table`` (gears, n, 5, 10) [K | C]);
+    ``strut_out`` (gears, 2): ``F_SA`` N and ``dF_SA/dv`` N s/m.
 
     The bearing friction takes the axle wrench on the sliding tube: the flexibility joint forces (flexible
-    gears) or the tyre wrench about the axle midpoint from ``wheel_out`` (rigid gears)."""
+    gears) or the tyre wrench about the axle midpoint from ``wheel_out`` (rigid gears).
+    ``implicit`` = (half step ``h/2`` s, armature (nv,), previous acceleration (nv,)): with ``h/2`` > 0 the strut
+    damping is made linearly implicit (:meth:`models.gear.gear_forces.GearForces.implicit_strut_damping`):
+    armature ``h/2 dF_SA/dv`` on each strut coordinate and ``h/2 dF_SA/dv a_prev`` added to its force."""
     for k in range(gear_index.shape[0]):
         g = gear_params[k]
         sq, sv, fq, fv = gear_index[k, 0], gear_index[k, 1], gear_index[k, 2], gear_index[k, 3]
@@ -318,18 +337,25 @@ def gear_generalized_forces(
                 tau[fv + r] = -total
                 joint_force[r] = total
             fx, fy, mx, my = joint_force[0], joint_force[1], joint_force[2], joint_force[3]
-        tau[sv] = -strut_force(g, spring[k], compression[k], recoil[k], stroke, stroke_rate, fx, fy, mx, my)
+        force, derivative = strut_force(g, spring[k], compression[k], recoil[k], stroke, stroke_rate, fx, fy, mx, my)
+        strut_out[k, 0], strut_out[k, 1] = force, derivative
+        tau[sv] = -force
+        half_step, armature, previous = implicit
+        if half_step > 0.0:
+            armature[sv] = half_step * derivative
+            tau[sv] += half_step * derivative * previous[sv]
 
 
 @njit(cache=True)
 def gear_forces(
     q, v, tau, placements, velocities, fext, wheel_joint, wheel_params, runway, force_lag, lag_input, step,
-    wheel_out, gear_index, gear_params, spring, compression, recoil, flex_table, wheel_gear,
+    wheel_out, gear_index, gear_params, spring, compression, recoil, flex_table, wheel_gear, strut_out, implicit,
 ):  # fmt: skip
     """One compiled gear-force evaluation: :func:`tyre_contact`, then ``tau`` zeroed and
     :func:`gear_generalized_forces` (one dispatch from Python instead of two)."""
     tyre_contact(placements, velocities, fext, wheel_joint, wheel_params, runway, force_lag, lag_input, step, wheel_out)
     tau[:] = 0.0
     gear_generalized_forces(
-        q, v, tau, placements, gear_index, gear_params, spring, compression, recoil, flex_table, wheel_gear, wheel_out
-    )
+        q, v, tau, placements, gear_index, gear_params, spring, compression, recoil, flex_table, wheel_gear, wheel_out,
+        strut_out, implicit,
+    )  # fmt: skip

@@ -166,6 +166,22 @@ class ShockAbsorber:
             return max(0.0, p.stop_stiffness * (stroke - p.stroke) + p.stop_damping * stroke_rate)
         return 0.0
 
+    def stroke_rate_derivative(
+        self, stroke: float, stroke_rate: float, fx: float, fy: float = 0.0, mx: float = 0.0, my: float = 0.0
+    ) -> float:
+        """``dF_SA/dv`` at the axle wrench held, N s/m: damping, bearing friction and an engaged end stop's
+        damping (the integrator's linearly implicit strut damping, :mod:`models.gear.dynamics`)."""
+        p = self.parameters
+        table = self._compression if stroke_rate > 0.0 else self._recoil
+        coefficient = self._lookup(table, stroke)
+        derivative = 2.0 * coefficient * abs(stroke_rate) if self.damping_exponent == 2 else coefficient
+        upper, lower = bearing_reactions(p, stroke, fx, fy, mx, my)
+        slip = math.tanh(stroke_rate / p.friction_velocity_scale)
+        derivative += p.bearing_friction * (upper + lower) * (1.0 - slip * slip) / p.friction_velocity_scale
+        if self.limit_force(stroke, stroke_rate) != 0.0:
+            derivative += p.stop_damping
+        return derivative
+
     def force(
         self, stroke: float, stroke_rate: float, fx: float, fy: float = 0.0, mx: float = 0.0, my: float = 0.0
     ) -> float:

@@ -8,7 +8,7 @@ import pinocchio as pin
 from models.flight_data.parameters import G0
 from models.gear.controllers import AirframeController, LiftSchedule
 from models.gear.definition import GearDefinition, load_gear_definition
-from models.gear.dynamics import DEFAULT_TIME_STEP, GearDynamics, Integrator, default_integrator, integrate
+from models.gear.dynamics import DEFAULT_TIME_STEP, INTEGRATOR, GearDynamics, integrate
 from models.gear.gear_forces import Backend, GearForces
 from models.gear.kinematics import rotation_from_euler
 from models.gear.multibody import LandingGearModel, build_aircraft_model, gear_mass
@@ -106,20 +106,18 @@ def simulate_touchdown(
     definition: GearDefinition | None = None,
     *,
     time_step: float | None = None,
-    integrator: Integrator | None = None,
     output_rate: float | None = DEFAULT_OUTPUT_RATE,
     backend: Backend = "numba",
 ) -> TouchdownSimulation:
     """Simulate one touchdown of ``scenario`` for ``scenario.duration`` s.
 
-    States and axle loads (``rnea``) are recorded every ``1 / output_rate`` s (default 1 kHz; rounded
-    to whole integration steps; None: every step). The default integrator is semi-implicit Euler,
-    RK4 for steps above 0.5 ms (:func:`models.gear.dynamics.default_integrator`); the choice is
-    justified there. ``backend`` selects the gear-force implementation (:class:`GearForces`).
+    States and axle loads (``rnea``) are recorded every ``1 / output_rate`` s (default 1250 Hz, every
+    step at the default 0.8 ms; rounded to whole integration steps; None: every step). Velocity Verlet
+    (:mod:`models.gear.dynamics`, where the step is justified). ``backend`` selects the gear-force
+    implementation (:class:`GearForces`).
     """
     definition = definition or load_gear_definition()
     h = time_step or DEFAULT_TIME_STEP
-    integrator = integrator or default_integrator(h)
     gear_model, gear_forces, base_forces, q0, v0 = build_touchdown(scenario, definition, backend)
     dynamics = GearDynamics(gear_forces, base_forces)
     steps = int(round(scenario.duration / h))
@@ -140,7 +138,7 @@ def simulate_touchdown(
         normal_forces[k] = gear_forces.normal_force
         axle_loads[:, k] = -dynamics.joint_wrenches(q, v, a, axles)  # load of the wheels on the gear
 
-    integrate(dynamics, q0, v0, scenario.duration, h, record, method=integrator)
+    integrate(dynamics, q0, v0, scenario.duration, h, record)
     loads = dict(zip(MAIN_GEAR_POSITIONS, axle_loads))
     result = _result(
         gear_model,
@@ -154,7 +152,7 @@ def simulate_touchdown(
         loads,
         base_forces.contact_time,
     )
-    result.info.update(integrator=integrator, time_step=h, output_interval=h * stride, backend=backend)
+    result.info.update(integrator=INTEGRATOR, time_step=h, output_interval=h * stride, backend=backend)
     return result
 
 

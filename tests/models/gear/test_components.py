@@ -147,6 +147,19 @@ def test_end_stops_act_only_beyond_the_travel():
     assert sa.limit_force(-0.001, 1.0) == 0.0  # leaving the extension stop: no pull
 
 
+@pytest.mark.parametrize(
+    "stroke, rate", [(0.2, 1.5), (0.3, -0.4), (0.2, 0.004), (-0.002, -0.3), (MAIN.shock_absorber.stroke + 0.002, 0.5)]
+)
+def test_stroke_rate_derivative_is_the_slope_of_the_strut_force(stroke, rate):
+    """dF_SA/dv (the integrator's implicit strut damping) against a central difference of F_SA: orifice,
+    bearing friction near zero rate (tanh), and each end stop while engaged."""
+    sa = ShockAbsorber(MAIN.shock_absorber, 288.15)
+    wrench = (4e4, -2e4, 1e4, -3e4)
+    dv = 1e-7
+    slope = (sa.force(stroke, rate + dv, *wrench) - sa.force(stroke, rate - dv, *wrench)) / (2 * dv)
+    assert sa.stroke_rate_derivative(stroke, rate, *wrench) == pytest.approx(slope, rel=1e-5)
+
+
 def test_flexibility_is_the_textbook_cantilever_with_modal_damping():
     p = MAIN.flexibility
     length = 1.7

@@ -15,29 +15,37 @@ D = np.radians
 
 @pytest.mark.parametrize("runway", ["even", "synthetic_rough_iso_b"])
 def test_compiled_gear_forces_equal_the_numpy_reference(runway):
-    """tau, every contact wrench and every per-wheel output, at each state of a crab-roll touchdown."""
+    """tau, every contact wrench, every per-wheel and per-strut output, at each state of a crab-roll touchdown."""
     scenario = LandingScenario(
         kind="side_load", mass=64500.0, cg_mac=0.25, pitch=D(6.0), roll=D(3.0), yaw=D(4.0), groundspeed=60.0,
         sink_speed=2.5, lateral_speed=1.0, duration=0.25, runway=runway,
     )  # fmt: skip
     gear_model, forces, base_forces, q0, v0 = build_touchdown(scenario, load_gear_definition())
+    h, states = 5e-4, []
+    dynamics = GearDynamics(forces, base_forces)
+    integrate(dynamics, q0, v0, scenario.duration, h, lambda i, t, q, v, a: states.append((q, v, a)))
+    # both implementations from fresh relaxation states along the same state sequence, one advance per state
+    compiled = GearForces(gear_model, forces.runway, scenario.ambient_temperature)
     reference = GearForces(gear_model, forces.runway, scenario.ambient_temperature, backend="numpy")
     checked = []
-
-    def compare(i, t, q, v, a):
+    for i, (q, v, _) in enumerate(states):
+        if i > 0:  # relaxation advanced and the strut damping linearly implicit, as in the integrator
+            for implementation in (compiled, reference):
+                implementation.advance(h)
+                implementation.implicit_strut_damping(h)
+                implementation.previous_acceleration[:] = states[i - 1][2]
         tau, fext = reference.evaluate(q, v)
         tau, wrenches, wheels = tau.copy(), np.array([f.vector for f in fext]), reference._wheel_out.copy()
-        tau_c, fext_c = forces.evaluate(q, v)  # leaves the compiled buffers at this state for the integrator
+        tau_c, fext_c = compiled.evaluate(q, v)
         scale = np.abs(tau).max()
         np.testing.assert_allclose(tau_c, tau, rtol=0, atol=1e-12 * scale)
         np.testing.assert_allclose(np.array([f.vector for f in fext_c]), wrenches, rtol=0, atol=1e-12 * scale)
-        np.testing.assert_allclose(forces._wheel_out, wheels, rtol=1e-12, atol=1e-12 * np.abs(wheels).max())
-        np.testing.assert_allclose(forces.force_lag, reference.force_lag, rtol=1e-12, atol=1e-15)
-        reference.advance(5e-4)  # in step with the integrator's advance of ``forces``
-        checked.append(forces.normal_force.max())
-
-    integrate(GearDynamics(forces, base_forces), q0, v0, scenario.duration, 5e-4, compare)
+        np.testing.assert_allclose(compiled._wheel_out, wheels, rtol=1e-12, atol=1e-12 * np.abs(wheels).max())
+        np.testing.assert_allclose(compiled.force_lag, reference.force_lag, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(compiled.strut_out, reference.strut_out, rtol=1e-12, atol=1e-9)
+        checked.append(compiled.normal_force.max())
     assert max(checked) > 1e5  # compared under load, not only in the air
+    assert np.abs(compiled.force_lag).max() > 0.1  # and with the tyre relaxation states in use
 
 
 def test_log3_matches_pinocchio():

@@ -148,8 +148,8 @@ def test_drop_test_conserves_momentum():
     integrate(GearDynamics(forces, base), q0, v0, 0.3, h, record)
     momentum, net_force = np.array(momentum), np.array(net_force)
     assert momentum[0] == pytest.approx(-mass * sink, rel=1e-9)
-    # semi-implicit Euler: p(t_n) = p(0) + h * sum of the forces at t_0 .. t_{n-1}
-    impulse = np.concatenate([[0.0], np.cumsum(net_force[:-1]) * h])
+    # velocity Verlet: p(t_n) = p(0) + h * sum of the mean forces of the steps (trapezoidal impulse)
+    impulse = np.concatenate([[0.0], np.cumsum(0.5 * (net_force[:-1] + net_force[1:])) * h])
     np.testing.assert_allclose(momentum - momentum[0], impulse, atol=1e-6 * mass * sink)
     assert momentum[-1] > 0.0  # the strut has stopped the drop and pushes the rig back up
 
@@ -275,22 +275,19 @@ def test_tyre_forces_stay_within_friction_in_every_step_of_spin_up_and_side_load
 @pytest.mark.parametrize(
     "changes", [{}, dict(yaw=np.radians(5.0), roll=np.radians(3.0), sink_speed=2.0)], ids=["design", "crab-roll"]
 )
-def test_time_step_convergence(design_run, changes):
-    """Peaks at the default step against a run at 1/8 of it, every step compared (issue 8): vertical,
-    spin-up and side peaks within 0.5 %; the spring-back, a secondary peak of two superposed oscillations
-    (gear walk and strut), within 1 % (measured 0.27 % design, 0.86 % crab-roll)."""
+def test_time_step_convergence(changes):
+    """Peaks of the default run (default step and output rate) against a run at 1/32 of the step recorded
+    every step (issue 8): vertical, spin-up drag, spring-back and side peaks of both gears within 0.5 %
+    (v1.2's semi-implicit Euler at 0.4 ms: spring-back 0.95 % off in the crab-roll landing)."""
     scenario = design_landing(duration=0.35, **changes)
-    default = simulate_touchdown(scenario, output_rate=None)
-    h = default.info["time_step"]
-    reference = simulate_touchdown(scenario, time_step=h / 8, output_rate=None)
+    default = simulate_touchdown(scenario)
+    assert default.info["integrator"] == "velocity_verlet"
+    reference = simulate_touchdown(scenario, time_step=default.info["time_step"] / 32, output_rate=None)
     p, r = peaks(default), peaks(reference)
     significant = r > 0.05 * r.max()  # |Fy| of a level landing is round-off
+    assert significant.sum() >= 6
     error = np.abs(p / r - 1.0)
-    tolerance = np.array([0.005, 0.005, 0.01, 0.005])  # Fz, spin-up, spring-back, |Fy|
-    assert np.all((error <= tolerance) | ~significant), error
-    coarse = simulate_touchdown(scenario, time_step=1e-3)  # above the explicit limit: RK4
-    assert coarse.info["integrator"] == "rk4"
-    assert np.abs(peaks(coarse) / r - 1.0)[significant].max() < 0.02
+    assert np.all((error <= 0.005) | ~significant), error
 
 
 def test_result_contract(design_run):
@@ -372,6 +369,7 @@ def test_axle_load_equals_tyre_forces_minus_wheel_inertia():
         for name in {"MLG-L", "MLG-R"} - checked:
             index = gear_model.gears[name]
             axle_load = -dynamics.joint_wrenches(q, v, a, [index.axle_joint])[0]
+            pin.forwardKinematics(model, data, q, v, a)  # the wheel kinematics of that state for the hand sum
             axle = data.oMi[index.axle_joint]
             force, moment = np.zeros(3), np.zeros(3)
             for k, joint in enumerate(index.wheel_joints):

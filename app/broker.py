@@ -114,7 +114,7 @@ class EmbeddedRedis:
 
     def _config(self, executable: str) -> Path:
         """A 0600 config file (the password stays off the command line, where other users could read it)."""
-        disabled = DISABLED_COMMANDS
+        disabled: tuple[str, ...] = DISABLED_COMMANDS
         if (server_version(executable) or (0,)) >= (7, 0):
             disabled += DISABLED_COMMANDS_7
         lines = [

@@ -6,16 +6,19 @@ from collections.abc import Callable, Iterable, Iterator
 from datetime import UTC, datetime
 from functools import lru_cache
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar, cast
 
-from sqlalchemy import DateTime, Dialect, Engine, MetaData, create_engine, event, make_url
+from sqlalchemy import CursorResult, DateTime, Dialect, Engine, MetaData, create_engine, event, make_url
 from sqlalchemy.orm import DeclarativeBase, Session, sessionmaker
+from sqlalchemy.sql.dml import UpdateBase
 from sqlalchemy.types import TypeDecorator
 
 from app.config import get_settings
 
 if TYPE_CHECKING:
     from alembic.config import Config
+    from sqlalchemy.engine.interfaces import DBAPIConnection
+    from sqlalchemy.pool import ConnectionPoolEntry
 
 T = TypeVar("T")
 
@@ -77,7 +80,7 @@ def make_engine(url: str) -> Engine:
         engine = create_engine(url, connect_args={"check_same_thread": False, "timeout": 30})
 
         @event.listens_for(engine, "connect")
-        def _sqlite_pragmas(dbapi_connection, _record) -> None:  # type: ignore[no-untyped-def]
+        def _sqlite_pragmas(dbapi_connection: DBAPIConnection, _record: ConnectionPoolEntry) -> None:
             cursor = dbapi_connection.cursor()
             cursor.execute("PRAGMA foreign_keys=ON")
             cursor.execute("PRAGMA journal_mode=WAL")
@@ -114,6 +117,14 @@ def run_in_session(function: Callable[..., T], *args: Any) -> T:
     """``function(session, *args)`` in a session of its own, closed (connection returned) before this returns."""
     with get_sessionmaker()() as session:
         return function(session, *args)
+
+
+def rows_matched(session: Session, statement: UpdateBase) -> int:
+    """Execute an UPDATE or DELETE without RETURNING and give the number of rows it matched.
+
+    ``Session.execute`` returns a ``CursorResult`` for these statements, but SQLAlchemy 2.1 types it as a
+    plain ``Result`` (sqlalchemy/sqlalchemy#9185), so the cast states what the ORM returns."""
+    return cast("CursorResult[Any]", session.execute(statement)).rowcount
 
 
 def get_session() -> Iterator[Session]:

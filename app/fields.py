@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import unicodedata
+from collections.abc import Iterator
+from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Annotated, Any
 
+from annotated_types import GroupedMetadata
 from fastapi import Path, Query
 from pydantic import AfterValidator, AwareDatetime, BeforeValidator, Field, StringConstraints
 
@@ -65,33 +68,43 @@ def _state_refused_characters(schema: dict[str, Any]) -> None:
     schema["x-refused-unicode-categories"] = sorted(REFUSED_CATEGORIES)
 
 
-def single_line(max_length: int, min_length: int = 1, *, upper_case: bool = False) -> type[str]:
-    """NFC-normalised, trimmed text without control, format or line-separator characters, bounded length.
+@dataclass(frozen=True)
+class SingleLine(GroupedMetadata):
+    """``Annotated[str, SingleLine(n)]``: NFC-normalised, trimmed text without control, format or
+    line-separator characters, of ``min_length`` to ``max_length`` characters.
 
-    ``upper_case`` folds case first, for identifiers that are case-insensitive.
+    ``upper_case`` folds case first, for identifiers that are case-insensitive. The field's ``description``
+    goes here, not in ``Field()``, so the JSON schema states the refused characters after it.
     """
-    return Annotated[  # type: ignore[return-value]
-        str,
-        BeforeValidator(_nfc_upper if upper_case else _nfc),
-        StringConstraints(strip_whitespace=True, min_length=min_length, max_length=max_length),
-        AfterValidator(_without_refused_characters),
-        Field(json_schema_extra=_state_refused_characters),
-    ]
+
+    max_length: int
+    min_length: int = 1
+    upper_case: bool = False
+    description: str | None = None
+
+    def __iter__(self) -> Iterator[object]:
+        yield BeforeValidator(_nfc_upper if self.upper_case else _nfc)
+        yield StringConstraints(strip_whitespace=True, min_length=self.min_length, max_length=self.max_length)
+        yield AfterValidator(_without_refused_characters)
+        yield Field(description=self.description, json_schema_extra=_state_refused_characters)
+
+
+@dataclass(frozen=True)
+class FreeText(GroupedMetadata):
+    """``Annotated[str, FreeText(n)]``: multi-line text (tabs and newlines allowed, other control characters
+    refused) of at most ``max_length`` characters, trimmed."""
+
+    max_length: int
+
+    def __iter__(self) -> Iterator[object]:
+        yield StringConstraints(
+            strip_whitespace=True, max_length=self.max_length, pattern=r"^[^\x00-\x08\x0b\x0c\x0e-\x1f\x7f]*$"
+        )
 
 
 #: an aircraft registration (ICAO registrations are case-insensitive: stored upper case)
-Registration = single_line(16, upper_case=True)
+Registration = Annotated[str, SingleLine(16, upper_case=True)]
 #: an optional exact-match text filter in a query string (same character rules as body text)
-TextFilter = Annotated[single_line(200, min_length=0) | None, Query()]
+TextFilter = Annotated[Annotated[str, SingleLine(200, min_length=0)] | None, Query()]
 #: an optional registration filter, normalised like stored registrations
 RegistrationFilter = Annotated[Registration | None, Query()]
-
-
-def free_text(max_length: int) -> type[str]:
-    """Multi-line text (tabs and newlines allowed, other control characters refused), bounded length."""
-    return Annotated[  # type: ignore[return-value]
-        str,
-        StringConstraints(
-            strip_whitespace=True, max_length=max_length, pattern=r"^[^\x00-\x08\x0b\x0c\x0e-\x1f\x7f]*$"
-        ),
-    ]

@@ -4,17 +4,18 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Annotated, Any, Generic, TypeVar
+from typing import Annotated, Generic, TypeVar, TypeVarTuple
 
 from fastapi import Depends, Query, Request, Response
 from pydantic import BaseModel
-from sqlalchemy import Select, func, select
+from sqlalchemy import Row, Select, func, select
 from sqlalchemy.orm import Session
 
 from app.config import get_settings
 from app.fields import INT32_MAX
 
 Item = TypeVar("Item", bound=BaseModel)
+Ts = TypeVarTuple("Ts")
 
 MAX_LIMIT = 200
 
@@ -59,12 +60,12 @@ def page_url(request: Request, limit: int, offset: int) -> str:
 
 def paginate(
     session: Session,
-    statement: Select[Any],
+    statement: Select[*Ts],
     params: PageParams,
     request: Request,
     response: Response,
     schema: type[Item],
-    build: Callable[[Any], Item] | None = None,
+    build: Callable[[Row[*Ts]], Item] | None = None,
 ) -> Page[Item]:
     """Run ``statement`` (already filtered and ordered) for one page; sets ``Link: <…>; rel="next"``.
 
@@ -72,15 +73,16 @@ def paginate(
     """
     total = session.scalar(select(func.count()).select_from(statement.order_by(None).subquery())) or 0
     page = statement.limit(params.limit).offset(params.offset)
-    rows = session.execute(page).all() if build is not None else session.scalars(page).all()
+    if build is not None:
+        items = [build(row) for row in session.execute(page).all()]
+    else:
+        items = [schema.model_validate(row) for row in session.scalars(page).all()]
     next_url = None
-    if params.offset + len(rows) < total:
+    if params.offset + len(items) < total:
         next_url = page_url(request, params.limit, params.offset + params.limit)
         response.headers["Link"] = f'<{next_url}>; rel="next"'
-    return Page[schema](
-        items=[build(row) if build is not None else schema.model_validate(row) for row in rows],
-        total=total,  # type: ignore[valid-type]
-        limit=params.limit,
-        offset=params.offset,
-        next=next_url,
+    # Page[schema] is built at run time (pydantic validates and documents the items as ``schema``); mypy
+    # reads a subscript as a static type and refuses the variable, so this one ignore stays.
+    return Page[schema](  # type: ignore[valid-type]
+        items=items, total=total, limit=params.limit, offset=params.offset, next=next_url
     )

@@ -2,14 +2,23 @@
 
 from __future__ import annotations
 
-from typing import Any, TypeVar
+from typing import Any, Protocol, TypeVar, TypeVarTuple
 
 from sqlalchemy import Select
 from sqlalchemy.orm import Session
 
 from app.problems import Problem
 
-T = TypeVar("T")
+
+class Owned(Protocol):
+    """A row that belongs to one operator."""
+
+    @property
+    def operator_id(self) -> int: ...
+
+
+T = TypeVar("T", bound=Owned)
+Ts = TypeVarTuple("Ts")
 
 
 def not_found(kind: str, id_: int) -> Problem:
@@ -25,7 +34,7 @@ def get_owned(session: Session, table: type[T], operator_id: int, id_: int, kind
     return row
 
 
-def where_equal(stmt: Select[Any], *filters: tuple[Any, object | None]) -> Select[Any]:
+def where_equal(stmt: Select[*Ts], *filters: tuple[Any, object | None]) -> Select[*Ts]:
     """``stmt`` narrowed by ``column == value`` for each (column, value) whose value is not None."""
     for column, value in filters:
         if value is not None:

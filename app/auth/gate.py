@@ -11,7 +11,6 @@ import asyncio
 import logging
 import re
 import time
-from typing import Any
 
 from sqlalchemy.exc import SQLAlchemyError
 from starlette.concurrency import run_in_threadpool
@@ -175,6 +174,6 @@ class RequestGate:
         return principal
 
 
-def principal_of(scope: dict[str, Any]) -> Principal | None:
+def principal_of(scope: Scope) -> Principal | None:
     """The principal the gate authenticated for this request, if any."""
     return scope.get("state", {}).get("principal")

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from app.fields import UTCTimestamp, single_line
+from app.fields import SingleLine, UTCTimestamp
 
 Scope = Literal["read", "upload", "admin"]
 KeyStatus = Literal["active", "revoked", "expired"]
@@ -17,7 +17,7 @@ class ApiKeyCreate(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     scopes: list[Scope] = Field(min_length=1, max_length=3, examples=[["read", "upload"]])
-    label: single_line(200, min_length=0) = Field("", examples=["QAR upload integration"])  # type: ignore[valid-type]
+    label: Annotated[str, SingleLine(200, min_length=0)] = Field("", examples=["QAR upload integration"])
     expires_at: UTCTimestamp | None = Field(None, description="Refused from this instant on; null: never expires.")
 
 

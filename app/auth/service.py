@@ -140,7 +140,7 @@ def principal_for(presented: str) -> Principal | None:
     return principal
 
 
-def api_key_query(operator_id: int) -> Select[tuple[ApiKey]]:
+def api_key_query(operator_id: int) -> Select[ApiKey]:
     """The operator's keys (revoked and expired included), oldest first."""
     return select(ApiKey).where(ApiKey.operator_id == operator_id).order_by(ApiKey.id)
 

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import os
-from datetime import timedelta
+from datetime import datetime, timedelta
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -19,6 +19,9 @@ from app.config import get_settings
 from app.db import get_sessionmaker, grant_app_role, upgrade_database, utcnow
 from app.private_files import PRIVATE_UMASK
 from app.problems import Problem
+
+if TYPE_CHECKING:
+    from sqlalchemy.orm import Session
 
 cli = typer.Typer(no_args_is_help=True, add_completion=False, help="Landing-gear fatigue monitoring service.")
 admin = typer.Typer(no_args_is_help=True, help="Operators and API keys (direct database access).")
@@ -108,7 +111,7 @@ ExpiresInDays = Annotated[
 ]
 
 
-def _expiry(days: float | None):  # type: ignore[no-untyped-def]
+def _expiry(days: float | None) -> datetime | None:
     return utcnow() + timedelta(days=days) if days is not None else None
 
 
@@ -131,7 +134,7 @@ def create_key(
         typer.echo(create_api_key(session, found.id, scope, label, _expiry(expires_in_days))[1])
 
 
-def _when(value) -> str:  # type: ignore[no-untyped-def]
+def _when(value: datetime | None) -> str:
     return value.isoformat(timespec="seconds") if value else "-"
 
 
@@ -149,7 +152,7 @@ def list_keys(operator: Annotated[str, typer.Argument(help="Operator name or id.
             typer.echo("\t".join(map(str, (*row, _when(key.expires_at), _when(key.last_used_at), key.label))))
 
 
-def _key(session, key: str) -> ApiKey:  # type: ignore[no-untyped-def]
+def _key(session: Session, key: str) -> ApiKey:
     found = find_api_key(session, key)
     if found is None:
         typer.echo(f"no API key {key!r}", err=True)

@@ -46,22 +46,22 @@ def model_version() -> str:
 
 def fatigue_of(state: ComponentFatigueState | None, result: FatigueResult | None) -> Fatigue:
     """The API view of a state row and its assessment (all null before the first landing)."""
-    counted = state is not None and result is not None and result.flight_cycles > 0
+    counted = result if state is not None and result is not None and result.flight_cycles > 0 else None
     return Fatigue(
-        fatigue_index=result.fatigue_index if counted else None,  # type: ignore[union-attr]
-        d_lg=result.d_lg if counted else None,  # type: ignore[union-attr]
-        governing_hot_spot=result.governing_hot_spot if counted else None,  # type: ignore[union-attr]
-        governing_plane_deg=result.governing_plane_deg if counted else None,  # type: ignore[union-attr]
+        fatigue_index=counted.fatigue_index if counted is not None else None,
+        d_lg=counted.d_lg if counted is not None else None,
+        governing_hot_spot=counted.governing_hot_spot if counted is not None else None,
+        governing_plane_deg=counted.governing_plane_deg if counted is not None else None,
         flight_cycles=result.flight_cycles if result is not None else 0,
         scatter_factor=result.scatter_factor if result is not None else None,
-        damage_rate=result.damage_rate if counted else None,  # type: ignore[union-attr]
-        remaining_useful_life=result.remaining_useful_life if counted else None,  # type: ignore[union-attr]
-        remaining_flight_cycles=result.remaining_flight_cycles if counted else None,  # type: ignore[union-attr]
+        damage_rate=counted.damage_rate if counted is not None else None,
+        remaining_useful_life=counted.remaining_useful_life if counted is not None else None,
+        remaining_flight_cycles=counted.remaining_flight_cycles if counted is not None else None,
         remaining_reason=result.remaining_reason if result is not None else "no landing processed yet",
         cycles_since_new=state.cycles_since_new if state is not None else None,
         certified_life_remaining=state.certified_life_remaining if state is not None else None,
         remaining_cycles=state.remaining_cycles if state is not None else None,
-        governing_limit=state.governing_limit if state is not None else None,  # type: ignore[arg-type]
+        governing_limit=state.governing_limit if state is not None else None,
         coverage=result.coverage if result is not None else None,
         provenance=result.provenance if result is not None else None,
         computed_at=result.computed_at if result is not None else None,
@@ -158,7 +158,9 @@ def imputed_coverage(session: Session, component: Component, fatigue: Fatigue) -
         "imputation": f"P{percentile:g} of {len(increments)} observed landings of P/N {component.part_number}"
         if unobserved
         else None,
-        "fatigue_index_with_imputed": None if whole_life is None else fatigue.scatter_factor * whole_life,
+        "fatigue_index_with_imputed": None
+        if whole_life is None or fatigue.scatter_factor is None
+        else fatigue.scatter_factor * whole_life,
         "remaining_flight_cycles_with_imputed": _remaining_flight_cycles(
             whole_life, fatigue, fatigue.flight_cycles + unobserved
         ),
@@ -292,7 +294,7 @@ def gear_fatigue(session: Session, operator_id: int, aircraft_id: int, position:
     return gear.model_copy(update={"fatigue": with_imputation(session, row[2], gear.fatigue)})
 
 
-def history_query(session: Session, operator_id: int, component_id: int) -> Select[Any]:
+def history_query(session: Session, operator_id: int, component_id: int) -> Select[DamageContribution, int, bool]:
     """The assessment after each counted landing of a component, in flight-cycle order."""
     component = get_component(session, operator_id, component_id)
     contribution = DamageContribution

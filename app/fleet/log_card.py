@@ -12,7 +12,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from datetime import datetime
 from itertools import groupby
-from typing import Protocol
+from typing import Generic, Protocol, TypeVar
 
 from app.vocabulary import LogCardEvent
 
@@ -33,15 +33,20 @@ class Event(Protocol):
     aircraft_cycles: int
 
 
+E = TypeVar("E", bound=Event)
+#: what a stint holds; unbound, as with the ``Event`` bound mypy refused ``Stint[LogCardEntry]`` in annotations
+Entry = TypeVar("Entry")
+
+
 @dataclass(frozen=True)
-class Stint:
+class Stint(Generic[Entry]):
     """A component's time at one gear position: its installation and removal (None while fitted)."""
 
-    install: Event
-    removal: Event | None
+    install: Entry
+    removal: Entry | None
 
 
-def _chronological(events: Iterable[Event]) -> list[Event]:
+def _chronological(events: Iterable[E]) -> list[E]:
     """``events`` by time; two of one component at the same instant break the rules (no order between them)."""
     ordered = sorted(events, key=lambda e: e.performed_at)
     for earlier, later in zip(ordered, ordered[1:]):
@@ -51,10 +56,10 @@ def _chronological(events: Iterable[Event]) -> list[Event]:
     return ordered
 
 
-def component_stints(events: Iterable[Event]) -> list[Stint]:
+def component_stints(events: Iterable[E]) -> list[Stint[E]]:
     """A component's stints from its effective entries; raises :class:`LogCardRuleViolation`."""
-    stints: list[Stint] = []
-    installed: Event | None = None
+    stints: list[Stint[E]] = []
+    installed: E | None = None
     for e in _chronological(events):
         if e.event == LogCardEvent.INSTALL:
             if installed is not None:
@@ -114,7 +119,7 @@ class CycleCount:
 
 
 def cycles_since_new(
-    csn_at_induction: int, stints: Sequence[Stint], latest_reading: tuple[datetime, int] | None = None
+    csn_at_induction: int, stints: Sequence[Stint[E]], latest_reading: tuple[datetime, int] | None = None
 ) -> CycleCount:
     """CSN at induction plus aircraft cycles accumulated over every stint.
 

@@ -8,7 +8,7 @@ from typing import Annotated
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field
 
 from app.db import utcnow
-from app.fields import BodyId, Cycles, Registration, UTCTimestamp, free_text, single_line
+from app.fields import BodyId, Cycles, FreeText, Registration, SingleLine, UTCTimestamp
 from app.vocabulary import GearPositionName, LogCardEvent
 
 #: how far past the server clock a log-card event may be dated (client clocks run ahead)
@@ -30,9 +30,9 @@ class _Output(BaseModel):
 
 
 class AircraftCreate(_Input):
-    registration: Registration = Field(examples=["D-AGLA"])  # type: ignore[valid-type]
-    msn: single_line(32) = Field(description="Manufacturer serial number.", examples=["4711"])  # type: ignore[valid-type]
-    aircraft_type: single_line(64) = Field(examples=["A320-214"])  # type: ignore[valid-type]
+    registration: Registration = Field(examples=["D-AGLA"])
+    msn: Annotated[str, SingleLine(32, description="Manufacturer serial number.")] = Field(examples=["4711"])
+    aircraft_type: Annotated[str, SingleLine(64)] = Field(examples=["A320-214"])
 
 
 class GearPositionRead(_Output):
@@ -63,14 +63,16 @@ class AircraftDetail(AircraftRead):
 
 
 class ComponentCreate(_Input):
-    part_number: single_line(64) = Field(examples=["D23189000-7"])  # type: ignore[valid-type]
-    serial_number: single_line(64) = Field(examples=["MAL1234"])  # type: ignore[valid-type]
-    description: single_line(200, min_length=0) = Field("", examples=["MLG shock strut"])  # type: ignore[valid-type]
+    part_number: Annotated[str, SingleLine(64)] = Field(examples=["D23189000-7"])
+    serial_number: Annotated[str, SingleLine(64)] = Field(examples=["MAL1234"])
+    description: Annotated[str, SingleLine(200, min_length=0)] = Field("", examples=["MLG shock strut"])
     life_limit_cycles: Cycles = Field(gt=0, description="Certified safe-life limit, flight cycles.")
     cycles_since_new_at_induction: Cycles = Field(
         0, description="CSN when the component entered this fleet, flight cycles."
     )
-    gear_model: single_line(64) | None = Field(None, description="Reference of the gear model used for loads.")  # type: ignore[valid-type]
+    gear_model: Annotated[str, SingleLine(64)] | None = Field(
+        None, description="Reference of the gear model used for loads."
+    )
 
 
 class ComponentRead(_Output):
@@ -92,9 +94,9 @@ class LogCardEntryCreate(_Input):
         description="When the work was done (timezone required, not in the future)."
     )
     aircraft_cycles: Cycles = Field(description="Aircraft flight cycles at the event.")
-    reason: free_text(2000) = ""  # type: ignore[valid-type]
-    release_certificate: single_line(100, min_length=0) = Field("", examples=["EASA Form 1 #123456"])  # type: ignore[valid-type]
-    performed_by: single_line(200, min_length=0) = ""  # type: ignore[valid-type]
+    reason: Annotated[str, FreeText(2000)] = ""
+    release_certificate: Annotated[str, SingleLine(100, min_length=0)] = Field("", examples=["EASA Form 1 #123456"])
+    performed_by: Annotated[str, SingleLine(200, min_length=0)] = ""
     supersedes_id: BodyId | None = Field(None, description="Entry this one corrects; it then no longer counts.")
 
 

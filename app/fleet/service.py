@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from datetime import datetime
-from typing import Any
+from typing import Any, TypeVarTuple
 
 from sqlalchemy import Select, case, select, update
 from sqlalchemy.exc import IntegrityError
@@ -29,6 +29,8 @@ from app.fleet.tables import Aircraft, Component, GearPosition, LogCardEntry
 from app.problems import Problem
 from app.tenancy import get_owned, not_found, where_equal
 from app.vocabulary import GearPositionName, LogCardEvent
+
+Ts = TypeVarTuple("Ts")
 
 
 def _commit_unique(session: Session, conflict: str) -> None:
@@ -57,7 +59,7 @@ def create_aircraft(session: Session, operator_id: int, data: AircraftCreate) ->
 
 def aircraft_query(
     operator_id: int, registration: str | None = None, aircraft_type: str | None = None
-) -> Select[tuple[Aircraft]]:
+) -> Select[Aircraft]:
     """The operator's aircraft, optionally filtered, oldest first."""
     stmt = select(Aircraft).where(Aircraft.operator_id == operator_id).options(selectinload(Aircraft.gear_positions))
     stmt = where_equal(stmt, (Aircraft.registration, registration), (Aircraft.aircraft_type, aircraft_type))
@@ -82,7 +84,7 @@ def create_component(session: Session, operator_id: int, data: ComponentCreate) 
 
 def component_query(
     operator_id: int, part_number: str | None = None, serial_number: str | None = None, gear_model: str | None = None
-) -> Select[tuple[Component]]:
+) -> Select[Component]:
     """The operator's components, optionally filtered, oldest first."""
     stmt = select(Component).where(Component.operator_id == operator_id)
     stmt = where_equal(
@@ -102,7 +104,7 @@ def get_component(session: Session, operator_id: int, component_id: int) -> Comp
 # ---------------------------------------------------------------- log card
 
 
-def _effective(stmt: Select[tuple[LogCardEntry]]) -> Select[tuple[LogCardEntry]]:
+def _effective(stmt: Select[*Ts]) -> Select[*Ts]:
     """Restrict to entries no other entry supersedes."""
     superseding = select(LogCardEntry.supersedes_id).where(LogCardEntry.supersedes_id.is_not(None))
     return stmt.where(LogCardEntry.id.not_in(superseding))
@@ -183,7 +185,7 @@ def add_log_card_entry(
     return entry
 
 
-def component_stints(session: Session, component_id: int) -> list[log_card.Stint]:
+def component_stints(session: Session, component_id: int) -> list[log_card.Stint[LogCardEntry]]:
     """A component's stints from its effective log-card entries, oldest first."""
     entries = session.scalars(_effective(select(LogCardEntry).where(LogCardEntry.component_id == component_id))).all()
     return log_card.component_stints(entries)
@@ -222,7 +224,7 @@ def fitted_components(session: Session, aircraft: Aircraft) -> list[FittedCompon
 
 def log_card_entry_query(
     operator_id: int, component_id: int | None = None, aircraft_id: int | None = None, event: str | None = None
-) -> Select[tuple[LogCardEntry]]:
+) -> Select[LogCardEntry]:
     """The operator's log-card entries (all, corrections included), optionally filtered, in record order."""
     stmt = select(LogCardEntry).join(Component).where(Component.operator_id == operator_id)
     stmt = where_equal(
@@ -277,7 +279,7 @@ def get_log_card(session: Session, operator_id: int, component_id: int) -> LogCa
     ).all()
     history = with_successors(session, [LogCardEntryRead.model_validate(e) for e in entries])
     stints = log_card.component_stints(e for e, h in zip(entries, history) if h.superseded_by_id is None)
-    fitted: LogCardEntry | None = stints[-1].install if stints and stints[-1].removal is None else None  # type: ignore[assignment]
+    fitted = stints[-1].install if stints and stints[-1].removal is None else None
     reading = latest_cycle_reading(session, fitted.aircraft_id) if fitted is not None else None
     count = log_card.cycles_since_new(component.cycles_since_new_at_induction, stints, reading)
     installation = (

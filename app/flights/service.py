@@ -240,9 +240,9 @@ def check_storage(
     quota = settings.storage_quota_bytes
     if quota:
         stored = int(  # PostgreSQL sums BIGINT as NUMERIC
-            session.scalar(
+            session.execute(
                 select(func.coalesce(func.sum(FlightFile.size_bytes), 0)).where(FlightFile.operator_id == operator_id)
-            )
+            ).scalar_one()
         )
         if stored + size_bytes > quota:
             raise Problem(
@@ -284,7 +284,7 @@ def sweep_stale_uploads(directory: Path, older_than_s: float) -> int:
     return removed
 
 
-def flight_query(operator_id: int, aircraft_id: int | None = None, status: str | None = None) -> Select[tuple[Flight]]:
+def flight_query(operator_id: int, aircraft_id: int | None = None, status: str | None = None) -> Select[Flight]:
     """The operator's flights, optionally filtered, oldest first."""
     stmt = select(Flight).where(Flight.operator_id == operator_id)
     stmt = where_equal(stmt, (Flight.aircraft_id, aircraft_id), (Flight.status, status))

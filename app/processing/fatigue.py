@@ -78,7 +78,7 @@ def attributed_landings(session: Session, component_id: int, versions: Versions)
     landings: list[AttributedLanding] = []
     for stint in component_stints(session, component_id):
         install = stint.install
-        position = install.position  # type: ignore[attr-defined]
+        position = install.position
         stmt = (
             select(
                 ObservedLanding.id,
@@ -186,6 +186,8 @@ def sync_component(
                     contribution.sequence == start - 1,
                 )
             )
+            if blob is None:
+                raise RuntimeError(f"checkpoint {start - 1} of component {component_id} vanished")
             state, closed = decode_checkpoint(blob)
     session.execute(
         delete(contribution).where(

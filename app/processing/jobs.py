@@ -30,7 +30,7 @@ from sqlalchemy.orm import Session, sessionmaker
 
 import app.tables  # noqa: F401  (complete metadata for foreign keys)
 from app.config import get_settings
-from app.db import utcnow
+from app.db import rows_matched, utcnow
 from app.processing.tables import ProcessingJob
 
 log = logging.getLogger(__name__)
@@ -116,12 +116,13 @@ def claim_job(session: Session, job_id: int, kind: str, task_id: str, now: datet
 def beat(session: Session, claim: Claim, now: datetime) -> bool:
     """Refresh the heartbeat of a job still held by ``claim``; False once another claim took over."""
     job = ProcessingJob
-    updated = session.execute(
+    updated = rows_matched(
+        session,
         update(job)
         .where(job.id == claim.job_id, job.status == "running", job.attempts == claim.attempt)
-        .values(heartbeat_at=now)
+        .values(heartbeat_at=now),
     )
-    return updated.rowcount == 1
+    return updated == 1
 
 
 @contextmanager
@@ -160,12 +161,13 @@ def close_job(
 ) -> bool:
     """Finish the job if ``claim`` still holds it; False means a newer claim took over (write nothing)."""
     job = ProcessingJob
-    updated = session.execute(
+    updated = rows_matched(
+        session,
         update(job)
         .where(job.id == claim.job_id, job.status == "running", job.attempts == claim.attempt)
-        .values(status=status, finished_at=now, result=result, error=error)
+        .values(status=status, finished_at=now, result=result, error=error),
     )
-    return updated.rowcount == 1
+    return updated == 1
 
 
 def describe_error(exc: BaseException, expected: tuple[type[BaseException], ...], job_id: int) -> str:

@@ -196,12 +196,13 @@ def record_observation(
     session: Session,
     flight_id: int,
     aircraft_id: int,
-    recorded_start: datetime,
+    recorded_start: datetime | None,
     observation: ObservationRecord,
     versions: Versions,
     criteria: HardLandingCriteria,
 ) -> FlightObservation:
-    """Store an observation, its landings (with the hard-landing checks) and gear loads."""
+    """Store an observation, its landings (with the hard-landing checks) and gear loads; ``recorded_start``
+    is None only for an observation without landings (:func:`process_file` refuses the others)."""
     row = FlightObservation(
         flight_id=flight_id,
         observer_version=versions.observer_version,
@@ -212,6 +213,7 @@ def record_observation(
     session.add(row)
     session.flush()
     for landing in observation.landings:
+        assert recorded_start is not None, "process_file refuses landings without a recording start"
         peak_fz = {g.position: g.peaks.get("Fz", {}).get("value", 0.0) for g in landing.gears}
         checks = check_landing(
             criteria,

@@ -14,13 +14,14 @@ from app.problems import problem_responses
 from app.processing import service
 from app.processing.queue import dispatch_job
 from app.processing.schemas import JobAccepted, JobRead, LandingLoads
+from app.processing.tables import ProcessingJob
 
 LandingIndex = Annotated[int, Path(ge=0, le=1000, description="Landing of the flight, 0 first.")]
 
 router = APIRouter(prefix="/v1", tags=["processing"], responses=problem_responses(401, 403, 404, 422))
 
 
-def _accepted(job, response: Response, flights_requeued: int = 0) -> JobAccepted:  # type: ignore[no-untyped-def]
+def _accepted(job: ProcessingJob, response: Response, flights_requeued: int = 0) -> JobAccepted:
     status_url = f"/v1/processing-jobs/{job.id}"
     response.headers["Location"] = status_url
     return JobAccepted(job=JobRead.model_validate(job), status_url=status_url, flights_requeued=flights_requeued)

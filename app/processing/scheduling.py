@@ -5,6 +5,7 @@ from __future__ import annotations
 from sqlalchemy import select, update
 from sqlalchemy.orm import Session
 
+from app.db import rows_matched
 from app.flights.tables import Flight
 from app.processing.tables import PROCESS_FLIGHT, RECOMPUTE_FATIGUE, ProcessingJob
 
@@ -19,15 +20,16 @@ def queue_flight_job(session: Session, flight_id: int) -> ProcessingJob | None:
         session.add(job)
         session.flush()
         return job
-    requeued = session.execute(
+    requeued = rows_matched(
+        session,
         update(ProcessingJob)
         .where(ProcessingJob.id == job.id, ProcessingJob.status.in_(("succeeded", "failed")))
-        .values(status="queued", dispatched_at=None, error=None, result=None, started_at=None, finished_at=None)
+        .values(status="queued", dispatched_at=None, error=None, result=None, started_at=None, finished_at=None),
     )
     session.execute(
         update(Flight).where(Flight.id == flight_id, Flight.status == "failed").values(status="received", error=None)
     )
-    return job if requeued.rowcount == 1 else None
+    return job if requeued == 1 else None
 
 
 def queue_recompute(session: Session, operator_id: int, component_id: int | None) -> ProcessingJob:

@@ -21,7 +21,7 @@ from sqlalchemy import delete, select, update
 from sqlalchemy.orm import Session, defer, sessionmaker
 
 from app.config import get_settings
-from app.db import utcnow
+from app.db import rows_matched, utcnow
 from app.fatigue.tables import DamageContribution
 from app.fleet.service import installation_in_force
 from app.fleet.tables import Component, GearPosition, LogCardEntry
@@ -82,7 +82,7 @@ def load_flight(session: Session, claim: Claim) -> FlightInputs:
     marks the flight ``processing``."""
     settings = get_settings()
     row = session.execute(
-        select(FlightFile.storage_path, Flight.operator_id)
+        select(FlightFile.storage_path, Flight.id, Flight.operator_id)
         .join(Flight, Flight.flight_file_id == FlightFile.id)
         .where(Flight.id == claim.flight_id)
     ).one()
@@ -95,7 +95,7 @@ def load_flight(session: Session, claim: Claim) -> FlightInputs:
         limits=read_limits(settings),
         mapping=operator_mapping(session, row.operator_id),
         versions=versions,
-        cached=find_observation(session, claim.flight_id, versions) is not None,  # type: ignore[arg-type]
+        cached=find_observation(session, row.id, versions) is not None,
     )
 
 
@@ -120,7 +120,7 @@ def record_flight(session: Session, claim: Claim, outcome: FlightOutcome) -> Non
         criteria = HardLandingCriteria.from_overrides(get_settings().hard_landing)
         observation = record_observation(
             session, flight.id, flight.aircraft_id, summary.recorded_start, outcome.observation, versions, criteria
-        )  # type: ignore[arg-type]
+        )
     landings = list(
         session.scalars(select(ObservedLanding).where(ObservedLanding.observation_id == observation.id)).all()
     )
@@ -210,17 +210,17 @@ def components_affected_by_entry(session: Session, entry: LogCardEntry) -> set[i
 def get_job(session: Session, operator_id: int, job_id: int) -> ProcessingJob:
     """One of the operator's jobs (through its flight, component or operator; 404 otherwise)."""
     job = session.get(ProcessingJob, job_id)
-    owner = None
-    if job is not None:
-        if job.flight_id is not None:
-            owner = session.scalar(select(Flight.operator_id).where(Flight.id == job.flight_id))
-        elif job.component_id is not None:
-            owner = session.scalar(select(Component.operator_id).where(Component.id == job.component_id))
-        else:
-            owner = job.operator_id
+    if job is None:
+        raise not_found("processing job", job_id)
+    if job.flight_id is not None:
+        owner = session.scalar(select(Flight.operator_id).where(Flight.id == job.flight_id))
+    elif job.component_id is not None:
+        owner = session.scalar(select(Component.operator_id).where(Component.id == job.component_id))
+    else:
+        owner = job.operator_id
     if owner != operator_id:
         raise not_found("processing job", job_id)
-    return job  # type: ignore[return-value]
+    return job
 
 
 def flight_processing(session: Session, flight: Flight) -> FlightProcessing | None:
@@ -254,7 +254,7 @@ def flight_processing(session: Session, flight: Flight) -> FlightProcessing | No
     def gear(row: ObservedGearLoads) -> GearLanding:
         counted = contributions.get((row.landing_id, row.position))
         return GearLanding(
-            position=row.position,  # type: ignore[arg-type]
+            position=row.position,
             peaks=row.peaks,
             n_samples=row.n_samples,
             component_id=counted.component_id if counted else None,
@@ -311,7 +311,7 @@ def landing_loads(session: Session, operator_id: int, flight_id: int, landing_in
             raise RuntimeError(f"gear loads {row.id} were stored without their time axis")
         times = row.start_time_s + np.arange(loads.shape[0], dtype=np.float64) / row.sample_rate_hz
         columns = dict(zip(("Fx", "Fy", "Fz", "Mx", "My", "Mz"), loads.T.tolist()))
-        gears.append(GearLoadSeries(position=row.position, time_s=times.tolist(), **columns))  # type: ignore[arg-type]
+        gears.append(GearLoadSeries(position=row.position, time_s=times.tolist(), **columns))
     return LandingLoads(
         flight_id=flight.id, landing_index=landing.landing_index, touchdown_time_s=landing.touchdown_time_s, gears=gears
     )
@@ -362,8 +362,10 @@ def record_worker_seen(sessions: sessionmaker[Session], hostname: str) -> None:
     """Upsert the node's ``worker_heartbeats`` row with the current time."""
     now = utcnow()
     with sessions() as session:
-        seen = session.execute(update(WorkerHeartbeat).where(WorkerHeartbeat.hostname == hostname).values(seen_at=now))
-        if seen.rowcount == 0:
+        seen = rows_matched(
+            session, update(WorkerHeartbeat).where(WorkerHeartbeat.hostname == hostname).values(seen_at=now)
+        )
+        if seen == 0:
             session.add(WorkerHeartbeat(hostname=hostname, started_at=now, seen_at=now))
         session.commit()
 

@@ -79,6 +79,13 @@ def is_pickle(raw: bytes) -> bool:
     return bool(ops) and ops[-1][0].name == "STOP" and ops[-1][2] == len(raw) - 1
 
 
+def _memo_key(arg: object) -> int:
+    """The memo index of a PUT/GET opcode (``genops`` decodes it as an int)."""
+    if not isinstance(arg, int):
+        raise NotPlain("malformed pickle")
+    return arg
+
+
 def plain_pickle(raw: bytes) -> Any:
     """The value of a pickle of plain data, computed from its opcodes without running the pickle VM.
 
@@ -125,11 +132,11 @@ def plain_pickle(raw: bytes) -> Any:
                 value = stack.pop()
                 _target(stack, list).append(value)
             elif name in ("PUT", "BINPUT", "LONG_BINPUT"):
-                memo[arg] = stack[-1]
+                memo[_memo_key(arg)] = stack[-1]
             elif name == "MEMOIZE":
                 memo[len(memo)] = stack[-1]
             elif name in ("GET", "BINGET", "LONG_BINGET"):
-                stack.append(memo[arg])
+                stack.append(memo[_memo_key(arg)])
             elif name == "POP":
                 stack.pop()
             else:

@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from models.flight_data.attributes import json_safe
+from models.flight_data.attributes import JsonValue, json_safe
 from models.flight_data.container import FlightData, FlightHeader, Parameter, ParameterHeader
 from models.flight_data.errors import FlightDataError, UnknownFormatError
 from models.flight_data.limits import ReadLimits
@@ -256,12 +256,12 @@ def _scan_csv(
         header_line = next(lines, "")
         line += 1
         while header_line.startswith("#"):
-            key, sep, value = header_line[1:].partition(":")
+            key, sep, text = header_line[1:].partition(":")
             if not sep:
                 raise FlightDataError(f"line {line}: metadata must be '# key: value'")
             if len(attributes) >= MAX_METADATA_LINES:
                 raise FlightDataError(f"line {line}: more than {MAX_METADATA_LINES} metadata lines")
-            attributes[key.strip()[:255]] = value.strip()[:4096]
+            attributes[key.strip()[:255]] = text.strip()[:4096]
             header_line = next(lines, "")
             line += 1
     elif first.startswith("#"):
@@ -479,7 +479,7 @@ def write_parquet(flight: FlightData, path: str | Path, row_group_rows: int = 65
 
 def _parquet_blocks(
     path: Path, mapping: ParameterMapping, limits: ReadLimits, keep: bool, only: frozenset[str] | None = None
-) -> tuple[_Table, dict]:
+) -> tuple[_Table, dict[str, JsonValue]]:
     import pyarrow as pa
     import pyarrow.parquet as pq
 

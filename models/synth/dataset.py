@@ -19,7 +19,7 @@ from collections.abc import Callable, Sequence
 from datetime import UTC, datetime, timedelta
 from importlib import metadata
 from pathlib import Path
-from typing import Literal, get_args
+from typing import Any, Literal, get_args
 
 import numpy as np
 
@@ -123,8 +123,8 @@ def generate_dataset(
     runway_heading_deg: float = 284.0,
     suite_path: str | Path | None = None,
     time_step: float | None = None,
-    on_flight: Callable[[dict], None] | None = None,
-) -> dict:
+    on_flight: Callable[[dict[str, Any]], None] | None = None,
+) -> dict[str, Any]:
     """Write ``flights`` synthetic flights and ``manifest.json`` into ``out``; returns the manifest.
 
     ``rate`` Hz is the primary recorder rate, ``noise`` "white" adds the suite's white noise,

@@ -11,7 +11,7 @@ import json
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import get_args
+from typing import Any, get_args
 
 import numpy as np
 
@@ -52,7 +52,7 @@ def load_scenario_ranges(path: str | Path | None = None) -> ScenarioRanges:
     """Read a scenario-ranges data file (default: the shipped Table 1 file)."""
     raw = json.loads(Path(path or DEFAULT_RANGES_PATH).read_text())
 
-    def ranges(entries: dict) -> dict[str, Range]:
+    def ranges(entries: dict[str, Any]) -> dict[str, Range]:
         return {
             key: Range(float(v["low"]), float(v["high"]), bool(v.get("symmetric", False)))
             for key, v in entries.items()

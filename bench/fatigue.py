@@ -4,7 +4,8 @@ Run: ``.venv/bin/python bench/fatigue.py`` from the repository root. Prints a ta
 writes ``bench/results/fatigue.json``. Targets (issue 3):
 
 - counting a 1e6-point random walk (numpy seed 0): >= 40x faster than ``rainflow`` and no
-  slower than pylife's fastest detector, output identical to ``rainflow``;
+  slower than pylife's fastest detector, output identical to ``rainflow``, timed as a caller
+  that drops each result (no result of ours is alive while the contenders are timed);
 - one flight (3 s at 1 kHz, six loads) through 50 hot spots x 36 planes, loads to per-plane
   damage: <= 50 ms on one core. Checked for every load history, including the stress case with
   0.1 % white noise (about 1e6 closed cycles); each case also gets a stage profile (plane
@@ -40,7 +41,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from models.fatigue import FatigueModel, HotSpotSet, count_cycles  # noqa: E402
-from models.fatigue.rainflow import advance_blocks  # noqa: E402
+from models.fatigue.rainflow import CountBuffers, advance_blocks  # noqa: E402
 
 RESULTS = ROOT / "bench" / "results" / "fatigue.json"
 SAMPLE_RATE = 1000.0  # Hz
@@ -89,6 +90,8 @@ def bench_counting() -> dict:
             canonical(reference),
         )
     )
+    n_cycles = len(ours)
+    del ours, reference  # timed as a caller that drops each result: nothing of ours stays alive
 
     def pylife(detector):
         return lambda: detector(recorder=plrec.LoopValueRecorder()).process(series, flush=True)
@@ -105,7 +108,7 @@ def bench_counting() -> dict:
     pylife_best = min(v[0] for k, v in times.items() if k.startswith("pylife"))
     return {
         "series": "cumsum(standard_normal(1e6)), numpy default_rng(0)",
-        "cycles": len(ours),
+        "cycles": n_cycles,
         "identical_to_rainflow": identical,
         "times_s": {k: {"min": v[0], "median": v[1]} for k, v in times.items()},
         "speedup_vs_rainflow": times["rainflow 3.2 extract_cycles"][0] / ours_s,
@@ -133,9 +136,10 @@ def stage_profile(model: FatigueModel, state, loads: np.ndarray) -> dict:
     """Minimum CPU time of each stage of ``model.flight``, s."""
     blocks = list(model.plane_stress_blocks(loads))
     _, closed = advance_blocks(state, iter(blocks))
+    buffers = CountBuffers()  # reused from call to call, as FatigueModel.flight does
     stages = {
         "plane stress": lambda: list(model.plane_stress_blocks(loads)),
-        "rainflow counting": lambda: advance_blocks(state, iter(blocks)),
+        "rainflow counting": lambda: advance_blocks(state, iter(blocks), buffers),
         "mean stress + S-N + Miner": lambda: model.cycle_damage(closed),
     }
     return {name: best_time(run, 10, time.process_time)[0] for name, run in stages.items()}

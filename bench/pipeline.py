@@ -11,7 +11,10 @@
    not grow with the number of flights.
 
 Backends: PostgreSQL 127.0.0.1:5432 (a private database) + Redis 127.0.0.1:6379/14 when reachable,
-else SQLite + the embedded Redis. Prints a table and writes ``bench/results/pipeline.json``.
+else SQLite + the embedded Redis (``--backend`` forces one). ``GEARLIFE_BENCH_DATABASE`` (a PostgreSQL URL
+the private database is created from) and ``GEARLIFE_BENCH_BROKER`` (a Redis URL, flushed) replace those
+defaults, so engineers sharing a server do not share a Redis db. Prints a table and writes
+``bench/results/pipeline.json``.
 
     .venv/bin/python bench/pipeline.py [--flights 16] [--aircraft 100] [--stored-flights 10000] [--clients 50]
 """
@@ -41,18 +44,22 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 RESULTS = ROOT / "bench" / "results"
 FLIGHTS_DIR = RESULTS / "pipeline-flights"
-PG_SERVER = "postgresql+psycopg://postgres@127.0.0.1:5432/test"
-REDIS_URL = "redis://127.0.0.1:6379/14"
+PG_SERVER = os.environ.get("GEARLIFE_BENCH_DATABASE", "postgresql+psycopg://postgres@127.0.0.1:5432/test")
+REDIS_URL = os.environ.get("GEARLIFE_BENCH_BROKER", "redis://127.0.0.1:6379/14")
 MAIN_GEAR = ("MLG-L", "MLG-R")
 
 
 def reachable() -> bool:
     try:
-        import psycopg
         import redis
+        from sqlalchemy import create_engine
 
-        psycopg.connect("host=127.0.0.1 port=5432 dbname=test user=postgres connect_timeout=3").close()
-        redis.Redis(host="127.0.0.1", port=6379, socket_timeout=3).ping()
+        engine = create_engine(PG_SERVER, connect_args={"connect_timeout": 3})
+        try:
+            engine.connect().close()
+        finally:
+            engine.dispose()
+        redis.Redis.from_url(REDIS_URL, socket_timeout=3).ping()
         return True
     except Exception:  # noqa: BLE001 - not reachable: fall back to the embedded backends
         return False
@@ -519,8 +526,9 @@ def main() -> None:
     parser.add_argument("--requests", type=int, default=3000, help="timed requests per latency run")
     parser.add_argument("--skip-throughput", action="store_true")
     parser.add_argument("--skip-latency", action="store_true")
+    parser.add_argument("--backend", choices=("auto", "postgres", "sqlite"), default="auto")
     args = parser.parse_args()
-    postgres = reachable()
+    postgres = args.backend == "postgres" or (args.backend == "auto" and reachable())
     backend = "PostgreSQL + Redis" if postgres else "SQLite + embedded Redis"
     results: dict = {"backend": backend, "cpu_count": os.cpu_count()}
     RESULTS.mkdir(parents=True, exist_ok=True)

@@ -12,6 +12,7 @@ curve of the material instead (for comparison only: it overstates life, up to 1e
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 
@@ -24,6 +25,7 @@ from models.fatigue.materials import MATERIALS, Material
 from models.fatigue.meanstress import equivalent_amplitude
 from models.fatigue.rainflow import (
     CHANNEL_BLOCK,
+    CountBuffers,
     Cycles,
     RainflowState,
     advance_blocks,
@@ -95,6 +97,7 @@ class FatigueModel:
       paper's load cases by name, and each flight then needs its load events.
 
     Built: ``sn_curves``, the S-N curve of every hot spot (hot-spot order) that damage uses.
+    Build once and reuse: :meth:`flight` counts into buffers the model keeps per thread.
     """
 
     hot_spots: HotSpotSet
@@ -108,7 +111,7 @@ class FatigueModel:
     load_cases: Mapping[str, LoadCase] | None = None
     sn_curves: tuple[SNCurve, ...] = field(init=False, repr=False, compare=False)
     _plane_weights: np.ndarray = field(init=False, repr=False, compare=False)
-    _curve_channels: tuple[tuple[Material, SNCurve, np.ndarray], ...] = field(init=False, repr=False, compare=False)
+    _buffers: threading.local = field(init=False, repr=False, compare=False, default_factory=threading.local)
 
     def __post_init__(self) -> None:
         missing = set(self.hot_spots.materials) - set(self.materials)
@@ -117,12 +120,7 @@ class FatigueModel:
         angles = plane_angles(self.plane_step_deg)
         weights = plane_unit_stress(self.hot_spots.unit_stress, angles)
         object.__setattr__(self, "_plane_weights", weights.reshape(-1, weights.shape[-1]))
-        curves = self._hot_spot_curves()
-        object.__setattr__(self, "sn_curves", tuple(curve for _, curve in curves))
-        spot_group = {key: i for i, key in enumerate(dict.fromkeys(curves))}
-        channel_group = np.repeat([spot_group[key] for key in curves], angles.size)
-        groups = tuple((self.materials[name], curve, channel_group == i) for (name, curve), i in spot_group.items())
-        object.__setattr__(self, "_curve_channels", groups)
+        object.__setattr__(self, "sn_curves", tuple(curve for _, curve in self._hot_spot_curves()))
 
     def _hot_spot_curves(self) -> list[tuple[str, SNCurve]]:
         """(material name, S-N curve) of every hot spot under ``sn_basis``."""
@@ -193,23 +191,32 @@ class FatigueModel:
 
     def cycle_damage(self, cycles: Cycles) -> np.ndarray:
         """Miner damage of cycles summed per channel, (n_hot_spots, n_planes)."""
-        damage = np.zeros(self.shape[0] * self.shape[1])
-        stress_amplitude = cycles.stress_amplitude
-        for material, sn_curve, in_group in self._curve_channels:
-            mine = np.flatnonzero(in_group.take(cycles.channel))
+        n_hot_spots, n_planes = self.shape
+        channel = cycles.channel
+        if channel.size > 1 and not (channel[1:] >= channel[:-1]).all():  # not in channel order (concatenated)
+            order = np.argsort(channel, kind="stable")
+            cycles = Cycles(*(getattr(cycles, f).take(order) for f in Cycles.__dataclass_fields__))
+            channel = cycles.channel
+        # each hot spot's channels are consecutive: its cycles are one slice
+        bounds = np.searchsorted(channel, np.arange(n_hot_spots + 1) * n_planes).tolist()
+        damage = np.zeros((n_hot_spots, n_planes))
+        for spot, (name, sn_curve) in enumerate(zip(self.hot_spots.materials, self.sn_curves)):
+            mine = slice(bounds[spot], bounds[spot + 1])
+            if mine.start == mine.stop:
+                continue
             amplitude = equivalent_amplitude(
-                stress_amplitude.take(mine),
-                cycles.mean_stress.take(mine),
-                material,
+                0.5 * cycles.stress_range[mine],
+                cycles.mean_stress[mine],
+                self.materials[name],
                 self.mean_stress_method,
                 self.compressive_mean,
             )
-            damage += np.bincount(
-                cycles.channel.take(mine),
-                weights=sn_curve.damage(amplitude, cycles.count.take(mine)),
-                minlength=damage.size,
+            damage[spot] = np.bincount(
+                channel[mine] - spot * n_planes,
+                weights=sn_curve.damage(amplitude, cycles.count[mine]),
+                minlength=n_planes,
             )
-        return damage.reshape(self.shape)
+        return damage
 
     def flight(
         self,
@@ -222,7 +229,10 @@ class FatigueModel:
             raise ValueError("state does not belong to this model (channel count differs)")
         if len(axle_load) == 0:
             return FlightDamage(state, np.zeros(self.shape), 0)
-        next_state, closed = advance_blocks(state, self.plane_stress_blocks(axle_load, load_events))
+        buffers = getattr(self._buffers, "count", None)
+        if buffers is None:
+            buffers = self._buffers.count = CountBuffers()
+        next_state, closed = advance_blocks(state, self.plane_stress_blocks(axle_load, load_events), buffers)
         return FlightDamage(next_state, self.cycle_damage(closed), len(closed))
 
     def assess(

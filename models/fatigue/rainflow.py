@@ -3,16 +3,15 @@
 A cycle is reported by its ``stress_range`` (peak to valley, Pa), ``mean_stress`` (Pa) and
 ``count`` (1.0 full cycle, 0.5 half cycle); ``stress_amplitude`` is half the range.
 
-The three-point rule is applied as a rewriting of the turning-point sequence, many pairs at a
-time: within one channel, with ranges ``r_k = |v_k - v_(k-1)|``, the pair ending at ``k`` is a
-closed full cycle when ``r_(k-1) > r_k <= r_(k+1)`` and a point lies before it; the first point
-of a channel is a half cycle (ASTM's "Y contains the starting point") while the first ranges
-do not decrease. Each vectorised pass removes every such pair; the passes repeat until the
-ranges of every channel strictly decrease, which is the ASTM residue. The result equals the
-sequential stack algorithm (the ``rainflow`` package) in ranges, means and counts. Channels
-that are fully reduced are set aside; if a pass still removes almost nothing (a slowly
-converging history, such as a growing oscillation inside a large cycle), the remaining points
-are finished by the sequential stack, which keeps the worst case linear.
+One compiled pass per channel (numba) runs ASTM's stack on the samples as they come: a sample
+equal to the last point is a plateau (skipped), one that carries on in the last point's
+direction replaces it (the last point was no reversal), any other is pushed; after each push
+the three-point rule closes a full cycle when the newest range is at least the one before it,
+or a half cycle when that range holds the starting point (ASTM's "Y contains the starting
+point"). The result equals the ``rainflow`` package, which extracts the reversals first, in
+ranges, means and counts: a replaced point could only ever have closed fewer cycles than its
+replacement closes. Cycles come out channel by channel (channel order), each channel's in
+closing order.
 
 Streaming: the residue of a channel (its unclosed turning points, the last one being the last
 sample seen) is the whole state. Counting ``residue + next samples`` gives exactly the cycles
@@ -33,15 +32,13 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 #: version of the JSON form of :class:`RainflowState`
 STATE_VERSION = 1
 STATE_FORMAT = "gearlife.rainflow_state"
-
-# Below this many points a slowly converging reduction is not worth a sequential finish.
-_SEQUENTIAL_MIN_POINTS = 4096
-# A pass that removes less than this fraction of the points hands over to the sequential finish.
-_SEQUENTIAL_BELOW_FRACTION = 1e-3
+#: channels whose plane stress is made and counted together (keeps a block in cache)
+CHANNEL_BLOCK = 64
 
 
 @dataclass(frozen=True)
@@ -109,190 +106,164 @@ def turning_points(series: np.ndarray) -> np.ndarray:
     return np.compress(keep, x)
 
 
-def _ranges(values: np.ndarray) -> np.ndarray:
-    r = np.diff(values)
-    return np.abs(r, out=r)
-
-
-def _starting_point_runs(r: np.ndarray, first: np.ndarray | None, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Leading points removed as half cycles by the starting-point rule.
-
-    ``first`` None means one channel starting at 0. Returns the indices ``k`` of the removed
-    points (half cycle ``k -> k+1``) and the indices of the new first points of their channels.
-    """
-    if first is None:
-        if r[1] < r[0]:
-            return np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
-        end = _first_decrease(r)
-        return np.arange(end), np.array([end])
-    starts = np.flatnonzero(first[: n - 2])
-    starts = starts[r[starts + 1] >= r[starts]]
-    if starts.size == 0:
-        return starts, starts
-    stays = r[1:] < r[:-1]  # stays[k]: point k is not removed even if first
-    stays |= first[1:-1] | first[2:]
-    stops = np.append(np.flatnonzero(stays), n - 2)
-    ends = stops[np.searchsorted(stops, starts)]
-    lengths = ends - starts
-    removed = np.repeat(starts - np.cumsum(lengths) + lengths, lengths) + np.arange(lengths.sum())
-    return removed, ends
-
-
-def _first_decrease(r: np.ndarray) -> int:
-    """First k with ``r[k+1] < r[k]`` (``r.size - 1`` if none), looking at a growing prefix."""
-    width = 64
-    while True:
-        head = r[: width + 1]
-        found = np.flatnonzero(head[1:] < head[:-1])
-        if found.size:
-            return int(found[0])
-        if head.size == r.size:
-            return r.size - 1
-        width *= 8
-
-
-def _sequential(values: list[float]) -> tuple[list[float], list[float], list[float], list[float]]:
-    """ASTM three-point stack on one channel's turning points: (starts, ends, counts, residue)."""
-    starts: list[float] = []
-    ends: list[float] = []
-    counts: list[float] = []
-    stack: list[float] = []
-    for v in values:
-        stack.append(v)
-        while len(stack) >= 3 and abs(stack[-1] - stack[-2]) >= abs(stack[-2] - stack[-3]):
-            if len(stack) == 3:
-                starts.append(stack[0])
-                ends.append(stack[1])
-                counts.append(0.5)
-                del stack[0]
-            else:
-                starts.append(stack[-3])
-                ends.append(stack[-2])
-                counts.append(1.0)
-                del stack[-3:-1]
-    return starts, ends, counts, stack
-
-
-def _finish_sequentially(
-    values: np.ndarray, first: np.ndarray, channel: np.ndarray
-) -> tuple[list[np.ndarray], np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`_sequential` on every channel: ([starts, ends, counts, channels], residue...)."""
-    bounds = np.append(np.flatnonzero(first), values.size)
-    found: list[list[float]] = [[], [], [], []]  # starts, ends, counts, channels (as floats until the end)
-    residue: list[float] = []
-    res_first: list[bool] = []
-    res_channel: list[int] = []
-    for a, b in zip(bounds[:-1], bounds[1:]):
-        s, e, c, rest = _sequential(values[a:b].tolist())
-        ch = int(channel[a])
-        for into, part in zip(found, (s, e, c, [float(ch)] * len(c))):
-            into.extend(part)
-        residue.extend(rest)
-        res_first.extend([True] + [False] * (len(rest) - 1))
-        res_channel.extend([ch] * len(rest))
-    return (
-        [np.array(f, dtype=t) for f, t in zip(found, (float, float, float, np.int64))],
-        np.array(residue, dtype=np.float64),
-        np.array(res_first, dtype=bool),
-        np.array(res_channel, dtype=np.int64),
-    )
-
-
-def _single_channel_layout(n: int) -> tuple[np.ndarray, np.ndarray]:
-    first = np.zeros(n, dtype=bool)
-    first[:1] = True
-    return first, np.zeros(n, dtype=np.int64)
-
-
-def _reduce(
-    values: np.ndarray,
-    first_flags: np.ndarray | None = None,
-    channel_of: np.ndarray | None = None,
-    with_residue: bool = False,
-) -> tuple[Cycles, np.ndarray, np.ndarray, np.ndarray]:
-    """Count the closed cycles of several channels' turning points laid end to end.
-
-    ``first_flags`` marks each channel's first point and ``channel_of`` gives each point's
-    channel; both None for a single channel (a faster path). Returns the closed cycles (and
-    the residue's half cycles if ``with_residue``) and the residue (values, first flags,
-    channels), channel order kept.
-    """
-    single = first_flags is None or channel_of is None
-    # in the single-channel path these stay empty until the layout is made at the end
-    first = np.empty(0, dtype=bool) if first_flags is None else first_flags.copy()
-    channel = np.empty(0, dtype=np.int64) if channel_of is None else channel_of
-    found: list[list[np.ndarray]] = [[], [], [], []]  # starts, ends, counts, channels
-    reduced: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # channels set aside
-    while values.size >= 3:
-        n = values.size
-        r = _ranges(values)
-        centre = r[1:-1]
-        closes = r[:-2] > centre
-        closes &= r[2:] >= centre
-        if not single:
-            closes &= ~(first[1:-2] | first[2:-1] | first[3:])
-        pair = np.flatnonzero(closes)
-        pair += 1
-        peeled, new_first = _starting_point_runs(r, None if single else first, n)
-        if pair.size == 0 and peeled.size == 0:
-            break
-        for at, weight in ((pair, 1.0), (peeled, 0.5)):
-            found[0].append(values.take(at))
-            found[1].append(values[1:].take(at))
-            found[2].append(np.full(at.size, weight))
-            if not single:
-                found[3].append(channel.take(at))
-        keep = np.ones(n, dtype=bool)
-        np.logical_not(closes, out=keep[1:-2])
-        keep[2:-1] &= keep[1:-2]  # a pair at k removes points k and k + 1
-        keep[peeled] = False
-        if not single:
-            first[new_first] = True
-            # a channel with nothing removed in a pass is fully reduced: set it aside
-            active = np.zeros(int(channel[-1]) + 1, dtype=np.bool_)
-            active[channel.take(pair)] = True
-            active[channel.take(peeled)] = True
-            moving = active.take(channel)
-            if not moving.all():
-                idle = np.flatnonzero(~moving)
-                reduced.append((values.take(idle), first.take(idle), channel.take(idle)))
-                keep &= moving
-        kept = np.flatnonzero(keep)
-        values = values.take(kept)
-        if not single:
-            first, channel = first.take(kept), channel.take(kept)
-        slow = kept.size > (1 - _SEQUENTIAL_BELOW_FRACTION) * n
-        if slow and values.size > _SEQUENTIAL_MIN_POINTS:
-            if single:
-                first, channel = _single_channel_layout(values.size)
-                found[3] = [np.zeros(sum(c.size for c in found[2]), np.int64)]
-                single = False
-            rest, values, first, channel = _finish_sequentially(values, first, channel)
-            for into, part in zip(found, rest):
-                into.append(part)
-            break
-    if single:
-        first, channel = _single_channel_layout(values.size)
-    elif reduced:
-        values, first, channel = (np.concatenate(part) for part in zip(*reduced, (values, first, channel)))
-        order = np.argsort(channel, kind="stable")
-        values, first, channel = values.take(order), first.take(order), channel.take(order)
-    if with_residue:
-        k = np.flatnonzero(~first[1:])
-        residue = [values.take(k), values[1:].take(k), np.full(k.size, 0.5)]
-        if not single:
-            residue.append(channel.take(k))
-        for into, part in zip(found, residue):
-            into.append(part)
-    start, end, count = (np.concatenate(parts) if parts else np.empty(0) for parts in found[:3])
-    # one channel throughout: no channels were collected, every cycle is channel 0
-    cycle_channel = np.zeros(count.size, np.int64) if single else np.concatenate(found[3] or [np.empty(0, np.int64)])
-    return Cycles.from_extremes(start, end, count, cycle_channel), values, first, channel
-
-
 def _residue_half_cycles(values: np.ndarray, first: np.ndarray, channel: np.ndarray) -> Cycles:
     k = np.flatnonzero(~first[1:])
     return Cycles.from_extremes(values[k], values[k + 1], np.full(k.size, 0.5), channel[k])
+
+
+@njit(cache=True, nogil=True)
+def _count_block(
+    block: np.ndarray,
+    first_channel: int,
+    residue_values: np.ndarray,
+    residue_offsets: np.ndarray,
+    residue_out: np.ndarray,
+    residue_lengths: np.ndarray,
+    at_residue: int,
+    stress_range: np.ndarray,
+    mean_stress: np.ndarray,
+    count: np.ndarray,
+    channel: np.ndarray,
+    at_cycle: int,
+    with_residue: bool,
+) -> tuple[int, int]:
+    """Count each row of ``block`` (channels ``first_channel, ...``) after its residue: new
+    residues go to ``residue_out`` from ``at_residue`` (lengths into ``residue_lengths``), closed
+    cycles (and, ``with_residue``, the residue's half cycles) to the cycle arrays from
+    ``at_cycle``; returns both ends.
+
+    Per channel, first the reversals (in place after the residue, without branches: a plateau
+    or a sample carrying on overwrites the last point), then ASTM's stack over them."""
+    one, two = np.uint64(1), np.uint64(2)  # unsigned indices: no negative-index checks in the loops
+    for row in range(block.shape[0]):
+        c = first_channel + row
+        samples = block[row]
+        stack = residue_out[at_residue:]
+        ranges, means, counts = stress_range[at_cycle:], mean_stress[at_cycle:], count[at_cycle:]
+        r = residue_offsets[c + 1] - residue_offsets[c]
+        stack[:r] = residue_values[residue_offsets[c] : residue_offsets[c + 1]]
+        if r == 0:
+            last, rising, t0 = np.uint64(0), 0, 1
+            stack[0] = samples[0]
+        else:
+            last, t0 = np.uint64(r - 1), 0
+            rising = 0 if r == 1 else (1 if stack[r - 1] > stack[r - 2] else -1)
+        for t in range(t0, samples.size):
+            v = samples[t]
+            d = v - stack[last]
+            step = (d > 0) - (d < 0)
+            turn = (step != 0) & (step != rising)
+            last += np.uint64(turn)
+            stack[last] = v
+            rising += turn * (step - rising)
+        # ASTM's stack, stack[:size]: the residue without its last point (which the samples may have
+        # moved) is reduced already; push the reversals from there
+        size = np.uint64(max(r - 1, 0))
+        q, k = size, np.uint64(0)
+        while q <= last:
+            v = stack[q]
+            q += one
+            stack[size] = v
+            size += one
+            while size >= 3:
+                start, end = stack[size - 3], stack[size - 2]
+                if abs(v - end) < abs(end - start):
+                    break
+                ranges[k] = abs(start - end)
+                means[k] = (start + end) * 0.5
+                if size == 3:  # the range holds the starting point: a half cycle, the start goes
+                    counts[k] = 0.5
+                    stack[0] = end
+                    size -= one
+                else:
+                    counts[k] = 1.0
+                    size -= two
+                stack[size - one] = v
+                k += one
+        if with_residue:
+            for i in range(size - one):
+                ranges[k] = abs(stack[i] - stack[i + 1])
+                means[k] = (stack[i] + stack[i + 1]) * 0.5
+                counts[k] = 0.5
+                k += one
+        closed = int(k)
+        channel[at_cycle : at_cycle + closed] = c
+        residue_lengths[c] = size
+        at_residue += int(size)
+        at_cycle += closed
+    return at_residue, at_cycle
+
+
+class CountBuffers:
+    """Output arrays of the compiled count, grown as needed and reused from one count to the next.
+
+    Reusing them spares a caller that counts flight after flight the page faults of fresh large
+    arrays; cycles counted into them are views, valid until the buffers count again. One thread each.
+    """
+
+    def __init__(self, capacity: int = 0) -> None:
+        self.residue = np.empty(capacity)
+        self.stress_range = np.empty(capacity)
+        self.mean_stress = np.empty(capacity)
+        self.count = np.empty(capacity)
+        self.channel = np.empty(capacity, dtype=np.int64)
+
+    def reserve(self, residue: int, cycles: int, residue_used: int, cycles_used: int) -> None:
+        """Room for ``residue`` residue points and ``cycles`` cycles, keeping what is used so far."""
+        self.residue = _grown(self.residue, residue_used, residue)
+        for name in ("stress_range", "mean_stress", "count", "channel"):
+            setattr(self, name, _grown(getattr(self, name), cycles_used, cycles))
+
+    def trim(self, residue: int, cycles: int) -> None:
+        """Shrink every array to what is used, in place (the spare capacity goes back, nothing is copied)."""
+        self.residue.resize(residue, refcheck=False)
+        for name in ("stress_range", "mean_stress", "count", "channel"):
+            getattr(self, name).resize(cycles, refcheck=False)
+
+
+def _grown(values: np.ndarray, used: int, needed: int) -> np.ndarray:
+    if values.size >= needed:
+        return values
+    bigger = np.empty(max(needed, 2 * values.size), dtype=values.dtype)
+    bigger[:used] = values[:used]
+    return bigger
+
+
+def _count(
+    state: RainflowState, blocks: Iterable[np.ndarray], buffers: CountBuffers | None, with_residue: bool = False
+) -> tuple[RainflowState, Cycles]:
+    """:func:`advance_blocks` into ``buffers`` (fresh ones, trimmed to size, if None); ``with_residue``:
+    the cycles include the new residue's half cycles."""
+    own = buffers is None
+    out = CountBuffers() if buffers is None else buffers
+    n_channels = state.n_channels
+    lengths = np.zeros(n_channels, dtype=np.int64)
+    at_residue = at_cycle = first_channel = 0
+    for block in blocks:
+        samples = np.ascontiguousarray(block, dtype=np.float64)
+        _check_finite(samples)
+        m = samples.shape[0]
+        if first_channel + m > n_channels:
+            raise ValueError(f"blocks cover more than the state's {n_channels} channels")
+        # every closed cycle takes at least one point off its stack: at most as many cycles as points
+        incoming = int(state.offsets[first_channel + m] - state.offsets[first_channel]) + samples.size
+        if own and first_channel == 0:  # all blocks alike: size the fresh arrays once
+            incoming = state.residue_values.size + n_channels * samples.shape[1]
+        out.reserve(at_residue + incoming, at_cycle + incoming, at_residue, at_cycle)
+        at_residue, at_cycle = _count_block(
+            samples, first_channel, state.residue_values, state.offsets, out.residue, lengths, at_residue,
+            out.stress_range, out.mean_stress, out.count, out.channel, at_cycle, with_residue,
+        )  # fmt: skip
+        first_channel += m
+    if first_channel != n_channels:
+        raise ValueError(f"blocks cover {first_channel} channels, the state {n_channels}")
+    if own:
+        out.trim(at_residue, at_cycle)
+    offsets = np.concatenate(([0], np.cumsum(lengths)))
+    closed = Cycles(
+        out.stress_range[:at_cycle], out.mean_stress[:at_cycle], out.count[:at_cycle], out.channel[:at_cycle]
+    )
+    return RainflowState(out.residue[:at_residue], offsets), closed
 
 
 def count_cycles(series: np.ndarray) -> Cycles:
@@ -302,8 +273,10 @@ def count_cycles(series: np.ndarray) -> Cycles:
     >>> sorted(zip(c.stress_range.tolist(), c.count.tolist()))[:3]
     [(3.0, 0.5), (4.0, 0.5), (4.0, 1.0)]
     """
-    values = turning_points(series)
-    return _reduce(values, with_residue=True)[0]
+    x = np.asarray(series, dtype=np.float64).reshape(1, -1)
+    if x.size == 0:
+        return residue_cycles(RainflowState.empty(1))
+    return _count(RainflowState.empty(1), [x], None, with_residue=True)[1]
 
 
 @dataclass(frozen=True)
@@ -375,66 +348,6 @@ class RainflowState:
         return self.residue_values.copy(), first, channel
 
 
-def _ragged_arange(lengths: np.ndarray) -> np.ndarray:
-    """``concatenate([arange(n) for n in lengths])`` without a Python loop."""
-    total = int(lengths.sum())
-    return np.arange(total) - np.repeat(np.cumsum(lengths) - lengths, lengths)
-
-
-def _turning_points_after(residue: np.ndarray, samples: np.ndarray) -> tuple[np.ndarray, int]:
-    """One channel: the turning points that follow ``residue[:kept]`` once ``samples`` are
-    added, and ``kept``. The residue's last point is dropped if the samples carry on past it."""
-    context = residue[-2:]
-    return turning_points(np.concatenate((context, samples))), residue.size - context.size
-
-
-#: channels processed together when turning points are extracted (keeps blocks in cache)
-CHANNEL_BLOCK = 64
-
-
-def _block_turning_points(
-    state: RainflowState, first_channel: int, block: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """What the samples ``block`` (channels, n) add to the residues of channels
-    ``first_channel, ...``: their new turning points end to end, how many per channel, and
-    how many residue points stay before them per channel."""
-    _check_finite(block)
-    m = block.shape[0]
-    rows = slice(first_channel, first_channel + m)
-    lengths = np.diff(state.offsets)[rows]
-    d = np.diff(block, axis=1)
-    rising = d > 0
-    keep = np.empty(block.shape, dtype=bool)
-    keep[:, -1] = True
-    np.not_equal(rising[:, :-1], rising[:, 1:], out=keep[:, 1:-1])
-    strict = d.all(axis=1)
-    if not lengths.any():
-        keep[:, 0] = True
-        kept = np.zeros(m, dtype=np.int64)
-    elif lengths.all():
-        ends = state.offsets[1:][rows]
-        last = state.residue_values[ends - 1]
-        direction = np.where(lengths >= 2, np.sign(last - state.residue_values[ends - 2]), 0.0)
-        step_in = block[:, 0] - last
-        level = step_in == 0  # the block starts on the residue's last value: a plateau
-        if block.shape[1] > 1:
-            np.not_equal(step_in > 0, rising[:, 0], out=keep[:, 0])
-            step_in = np.where(level, d[:, 0], step_in)
-        keep[level, 0] = False
-        kept = lengths - (direction * step_in > 0)
-    else:
-        raise ValueError("a state must have either all channels started or none")
-    values = np.compress(keep.ravel(), block)
-    counts = keep.sum(axis=1)
-    if strict.all():
-        return values, counts, kept
-    per_channel = np.split(values, np.cumsum(counts)[:-1])
-    for row in np.flatnonzero(~strict):
-        per_channel[row], kept[row] = _turning_points_after(state.residue(first_channel + int(row)), block[row])
-        counts[row] = per_channel[row].size
-    return np.concatenate(per_channel), counts, kept
-
-
 def advance(state: RainflowState, stress_history: np.ndarray) -> tuple[RainflowState, Cycles]:
     """Add samples to a streaming count: ``(state, stress) -> (new_state, closed_cycles)``.
 
@@ -448,41 +361,22 @@ def advance(state: RainflowState, stress_history: np.ndarray) -> tuple[RainflowS
     if stress.shape[1] != state.n_channels:
         raise ValueError(f"stress has {stress.shape[1]} channels, the state {state.n_channels}")
     if stress.shape[0] == 0:
-        return state, _reduce(np.empty(0))[0]
-    blocks = (
-        np.ascontiguousarray(stress[:, c : c + CHANNEL_BLOCK].T) for c in range(0, state.n_channels, CHANNEL_BLOCK)
-    )
+        return state, residue_cycles(RainflowState.empty(0))
+    blocks = (stress[:, c : c + CHANNEL_BLOCK].T for c in range(0, state.n_channels, CHANNEL_BLOCK))
     return advance_blocks(state, blocks)
 
 
-def advance_blocks(state: RainflowState, blocks: Iterable[np.ndarray]) -> tuple[RainflowState, Cycles]:
+def advance_blocks(
+    state: RainflowState, blocks: Iterable[np.ndarray], buffers: CountBuffers | None = None
+) -> tuple[RainflowState, Cycles]:
     """:func:`advance` with the stress given as consecutive channel blocks.
 
     ``blocks``: iterable of (channels_in_block, n_samples) arrays, Pa, channel 0 first, all
-    with the same (non-zero) number of samples, covering every channel of ``state``.
+    with the same (non-zero) number of samples, covering every channel of ``state``. The closed
+    cycles come in channel order. With ``buffers`` they are views into them (see
+    :class:`CountBuffers`); without, arrays of their own.
     """
-    found = []
-    first_channel = 0
-    for block in blocks:
-        found.append(_block_turning_points(state, first_channel, block))
-        first_channel += block.shape[0]
-    if first_channel != state.n_channels:
-        raise ValueError(f"blocks cover {first_channel} channels, the state {state.n_channels}")
-    new_values, new_counts, kept = (np.concatenate(part) for part in zip(*found))
-    lengths = kept + new_counts
-    offsets = np.concatenate(([0], np.cumsum(lengths)))
-    values = np.empty(offsets[-1])
-    within_kept = _ragged_arange(kept)
-    values[np.repeat(offsets[:-1], kept) + within_kept] = state.residue_values[
-        np.repeat(state.offsets[:-1], kept) + within_kept
-    ]
-    values[np.repeat(offsets[:-1] + kept, new_counts) + _ragged_arange(new_counts)] = new_values
-    first = np.zeros(values.size, dtype=bool)
-    first[offsets[:-1][lengths > 0]] = True
-    channel = np.repeat(np.arange(state.n_channels, dtype=np.int64), lengths)
-    closed, values, first, channel = _reduce(values, first, channel)
-    residue_lengths = np.bincount(channel, minlength=state.n_channels)
-    return RainflowState(values, np.concatenate(([0], np.cumsum(residue_lengths)))), closed
+    return _count(state, blocks, buffers)
 
 
 def residue_cycles(state: RainflowState) -> Cycles:

@@ -111,14 +111,12 @@ def test_random_float_series_equal_rainflow_package():
         np.testing.assert_array_equal(as_rows(count_cycles(x)), oracle_rows(x))
 
 
-def test_sequential_finish_equals_rainflow(monkeypatch):
-    # A growing oscillation inside a large cycle closes one pair per pass: the slow path.
+def test_growing_oscillation_inside_a_large_cycle_equals_rainflow():
+    # closes one pair per reversal, deep inside a stack that holds the large cycle's start
     k = np.arange(3000)
     x = np.concatenate(([0.0, 1e4], 5e3 + (-1.0) ** k * (1 + k)))
-    monkeypatch.setattr(rf, "_SEQUENTIAL_MIN_POINTS", 16)
-    monkeypatch.setattr(rf, "_SEQUENTIAL_BELOW_FRACTION", 0.01)
     np.testing.assert_array_equal(as_rows(count_cycles(x)), oracle_rows(x))
-    quiet = np.sin(np.linspace(0, 3, x.size))  # reduced after one pass, set aside
+    quiet = np.sin(np.linspace(0, 3, x.size))  # one rise and fall, nothing closes
     columns = np.column_stack([x, quiet, -x])
     state, closed = advance(RainflowState.empty(3), columns)
     every = Cycles.concatenate([closed, residue_cycles(state)])
@@ -129,21 +127,34 @@ def test_sequential_finish_equals_rainflow(monkeypatch):
 
 @settings(max_examples=150, deadline=None)
 @given(st.lists(samples, min_size=1, max_size=4))
-def test_sequential_finish_from_the_first_pass_equals_rainflow(columns):
-    """Hand over to the stack after every first pass, so the stack also sees starting points (its half cycles)."""
+def test_channels_counted_together_equal_rainflow(columns):
     n = min(len(c) for c in columns)
     history = np.array([c[:n] for c in columns], dtype=float).T
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(rf, "_SEQUENTIAL_MIN_POINTS", 2)
-        mp.setattr(rf, "_SEQUENTIAL_BELOW_FRACTION", 1.0)
-        state, closed = advance(RainflowState.empty(history.shape[1]), history)
-        single = count_cycles(history[:, 0])
+    state, closed = advance(RainflowState.empty(history.shape[1]), history)
+    assert np.all(np.diff(closed.channel) >= 0)  # channel order
     every = Cycles.concatenate([closed, residue_cycles(state)])
     for c in range(history.shape[1]):
         if np.ptp(history[:, c]) > 0:
             np.testing.assert_array_equal(as_rows(channel_cycles(every, c)), oracle_rows(history[:, c]))
-    if np.ptp(history[:, 0]) > 0:
-        np.testing.assert_array_equal(as_rows(single), oracle_rows(history[:, 0]))
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(samples, min_size=2, max_size=5), st.integers(1, 4), st.integers(0, 40))
+def test_reused_buffers_count_like_fresh_ones(columns, block, capacity):
+    """Buffers too small at first, grown block by block, then reused: the same cycles and residues as fresh arrays."""
+    n = min(len(c) for c in columns)
+    history = np.array([c[:n] for c in columns], dtype=float)
+    blocks = [history[c : c + block] for c in range(0, history.shape[0], block)]
+    buffers = rf.CountBuffers(capacity)
+    state = RainflowState.empty(history.shape[0])
+    for _ in range(2):
+        fresh_state, fresh = rf.advance_blocks(state, blocks)
+        reused_state, reused = rf.advance_blocks(state, blocks, buffers)
+        for field in Cycles.__dataclass_fields__:
+            np.testing.assert_array_equal(getattr(reused, field), getattr(fresh, field))
+        np.testing.assert_array_equal(reused_state.residue_values, fresh_state.residue_values)
+        np.testing.assert_array_equal(reused_state.offsets, fresh_state.offsets)
+        state = fresh_state
 
 
 @pytest.mark.parametrize("short", ["constant", "ramp"])

@@ -268,3 +268,30 @@ def test_flights_starting_on_the_last_value_stream_like_the_whole_history():
     np.testing.assert_array_equal(state.residue_values, whole.state.residue_values)
     streamed = model.assess(damage, state, 3).damage
     np.testing.assert_allclose(streamed, model.assess(whole.damage, whole.state, 3).damage, rtol=1e-12, atol=0)
+
+
+def test_noisy_flights_damage_every_channel_as_the_rainflow_package_counts_it():
+    """Two noisy flights in a row (a resumed state, buffers reused): the damage of every channel of a few hot
+    spots equals Miner's sum over the ``rainflow`` package's cycles of that channel's whole history."""
+    import rainflow
+
+    from models.fatigue.meanstress import equivalent_amplitude
+
+    spots = narrow_body_main_gear()
+    model = FatigueModel(spots, plane_step_deg=30.0)
+    rng = np.random.default_rng(31)
+    flights = [landing_loads(1500, rng), landing_loads(1500, rng)]
+    first = model.flight(model.new_state(), flights[0])
+    second = model.flight(first.state, flights[1])
+    kept = first.damage.copy()
+    assert second.n_closed_cycles > 10_000  # noise: many small cycles per channel
+    np.testing.assert_array_equal(first.damage, kept)  # the second flight reused the buffers, not the result
+    assessed = model.assess(first.damage + second.damage, second.state, flight_cycles=2).damage
+    stress = model.plane_stress(np.concatenate(flights))
+    for e in (0, 16, len(spots) - 1):
+        material = model.materials[spots.materials[e]]
+        for p in range(model.shape[1]):
+            cycles = np.array([c[:3] for c in rainflow.extract_cycles(stress[:, e, p])])
+            amplitude = equivalent_amplitude(cycles[:, 0] / 2, cycles[:, 1], material)
+            expected = np.sum(model.sn_curves[e].damage(amplitude, cycles[:, 2]))
+            assert assessed[e, p] == pytest.approx(expected, rel=1e-12), (e, p)

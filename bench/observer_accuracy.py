@@ -1,7 +1,8 @@
 """Loads-observer accuracy study (issue 9): observed vs true axle loads over generated Table 1 touchdowns.
 
-Run: ``.venv/bin/python bench/observer_accuracy.py [scenarios] [processes]`` from the repository root
-(default 52 scenarios, 2 processes). Prints tables and writes ``bench/results/observer_accuracy.json``.
+Run: ``.venv/bin/python bench/observer_accuracy.py [scenarios] [processes] [conditions]`` from the repository
+root (default 52 scenarios, 2 processes, all conditions; ``conditions``: comma-separated words, the conditions
+whose name contains one are run). Prints tables and writes ``bench/results/observer_accuracy.json``.
 
 Truth: the base model (``models.gear.simulate_touchdown``) of scenarios drawn with
 ``models.synth.draw_scenarios`` (seed :data:`SEED`, which no test uses; the four kinds in turn), recorded
@@ -39,8 +40,19 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from models.fatigue import FatigueModel, HotSpotSet  # noqa: E402
+from models.flight_data import parameters as names  # noqa: E402
+from models.flight_data.parameters import to_si_factor  # noqa: E402
 from models.gear import AXLE_LOAD_COMPONENTS, MAIN_GEAR_POSITIONS, load_gear_definition, simulate_touchdown  # noqa: E402
-from models.observer import ObserverOptions, aircraft_definition_from_dict, load_aircraft_definition, observe  # noqa: E402
+from models.observer import (  # noqa: E402
+    ObserverOptions,
+    ParameterSample,
+    aircraft_definition_from_dict,
+    load_aircraft_definition,
+    load_uncertainty_specification,
+    observe,
+    observe_uncertainty,
+    prediction_band,
+)
 from models.synth import draw_scenarios, load_sensor_suite  # noqa: E402
 from models.synth.dataset import record_flight  # noqa: E402
 
@@ -48,6 +60,11 @@ from models.synth.dataset import record_flight  # noqa: E402
 SEED = 20_261_215
 #: first-impact window after a gear's first tyre contact, s
 IMPACT_WINDOW = 0.5
+#: the observer's uncertainty specification; truth parameters per scenario drawn from it with seed
+#: SEED + 1 + index, the Monte Carlo samples with SEED + 100_001 + index (independent draws)
+UNCERTAINTY = load_uncertainty_specification()
+MC_SAMPLES = 19
+MC_CONDITION = "all drawn together + MC band"
 
 #: name -> (rate Hz, noise, bias, observer option changes, observer definition change, truth change)
 CONDITIONS: dict[str, tuple[float, str, bool, dict, dict, dict]] = {
@@ -62,6 +79,9 @@ CONDITIONS: dict[str, tuple[float, str, bool, dict, dict, dict]] = {
     "IMU position +0.5 m x": (200.0, "none", False, {}, {"imu_dx": 0.5}, {}),
     "sensor biases": (200.0, "none", True, {}, {}, {}),
     "tyre friction -10 % (truth)": (200.0, "none", False, {}, {}, {"friction": 0.9}),
+    # truth parameters drawn from the uncertainty specification (one parameter, then all), observer nominal
+    **{f"drawn {p}": (200.0, "none", False, {}, {}, {"drawn": [p]}) for p in UNCERTAINTY.parameters},
+    MC_CONDITION: (200.0, "none", False, {"monte_carlo": MC_SAMPLES}, {}, {"drawn": UNCERTAINTY.parameters}),
 }
 METRICS = ("first_impact_peak", "record_peak", "nrms")
 
@@ -83,6 +103,78 @@ def _truth_definition(change: dict):
     return dataclasses.replace(definition, main_gears=mains)
 
 
+def truth_sample(index: int, parameters: list[str]) -> ParameterSample:
+    """The scenario's truth deviations from the observer's nominal parameters (all drawn once per scenario,
+    ``parameters`` kept: single-parameter rows use the same values as the all-together row)."""
+    (sample,) = UNCERTAINTY.draw(1, SEED + 1 + index)
+    keep = {v.key for v in UNCERTAINTY.only(*parameters).values}
+    return ParameterSample({k: v for k, v in sample.values.items() if k in keep})
+
+
+def record_drawn_truth(scenario, sample: ParameterSample, suite, rate: float, noise: str):
+    """Truth simulated and recorded with ``sample``'s parameters: gear definition, strut gas temperature,
+    accelerometer position, channel biases (only the drawn ones), recorded gross weight = true / scale,
+    recorded CG = true - offset. Returns (simulation, record, time offset, truth scenario)."""
+    definition = sample.gear_definition(load_gear_definition())
+    truth = dataclasses.replace(
+        scenario, ambient_temperature=scenario.ambient_temperature + sample.offset("strut_temperature")
+    )
+    sim = simulate_touchdown(truth, definition)
+    units = {v.key: v.unit for v in UNCERTAINTY.values}
+    channels = tuple(
+        dataclasses.replace(c, bias=sample.channel_biases(units).get(c.name, 0.0) / to_si_factor(c.units))
+        for c in suite.channels
+    )
+    suite = dataclasses.replace(suite, imu_position=suite.imu_position + sample.imu_shift, channels=channels)
+    flight, offset = record_flight(
+        sim, truth, suite, definition.cg_from_datum(truth.cg_mac), rate=rate, noise=noise, bias=True
+    )
+    weight, cg = flight[names.GROSS_WEIGHT], flight[names.CENTER_OF_GRAVITY]
+    flight.parameters[weight.name] = dataclasses.replace(weight, data=weight.data / sample.scale("gross_weight"))
+    cg_shift = sample.offset("center_of_gravity") / to_si_factor(cg.units)
+    flight.parameters[cg.name] = dataclasses.replace(cg, data=cg.data - cg_shift)
+    return sim, flight, offset, truth
+
+
+def band_metrics(sim, offset: float, uncertain, fatigue: FatigueModel) -> dict:
+    """Per gear: does the Monte Carlo band (:func:`models.observer.prediction_band`) hold the true first-impact
+    peak of each component and the true damage; band width and P50 error relative to the true value."""
+    out = {}
+    for position in MAIN_GEAR_POSITIONS:
+        t_true, true = sim.time + offset, sim.axle_load[position]
+        contact_force = sim.tyre_vertical_force[(position, 1)] + sim.tyre_vertical_force[(position, 2)]
+        touched = np.flatnonzero(contact_force > 0.0)
+        t_contact = t_true[touched[0]] if touched.size else t_true[0]
+        nominal = uncertain.nominal.landings[0].gears[position]
+        observed = [o.landings[0].gears[position] for o in uncertain.observed]
+        entry = {}
+        for k, component in enumerate(AXLE_LOAD_COMPONENTS):
+            window = (t_true >= t_contact) & (t_true <= t_contact + IMPACT_WINDOW)
+            true_peak = _signed_peak(true[window, k])
+            in_nominal = (nominal.time >= t_contact) & (nominal.time <= t_contact + IMPACT_WINDOW)
+            sign = 1.0 if _signed_peak(nominal.axle_load[in_nominal, k]) >= 0 else -1.0
+            peaks = []
+            for gear in observed:
+                w = (gear.time >= t_contact) & (gear.time <= t_contact + IMPACT_WINDOW)
+                peaks.append(sign * float((sign * gear.axle_load[w, k]).max()))
+            band = prediction_band(peaks)
+            entry[component] = {
+                "holds": band.holds(true_peak),
+                "width": (band.p95 - band.p5) / abs(true_peak),
+                "p50_error": (band.p50 - true_peak) / abs(true_peak),
+            }
+
+        true_damage = gear_damage(fatigue, np.stack([np.interp(nominal.time, t_true, true[:, k]) for k in range(6)], 1))
+        band = prediction_band(gear_damage(fatigue, gear.axle_load) for gear in observed)
+        entry["damage"] = {
+            "holds": band.holds(true_damage),
+            "width": (band.p95 - band.p5) / true_damage,
+            "p50_error": band.p50 / true_damage - 1.0,
+        }
+        out[position] = entry
+    return out
+
+
 def _aircraft(change: dict):
     aircraft = load_aircraft_definition()
     if not change:
@@ -102,6 +194,12 @@ def _peak_error(observed: np.ndarray, true: np.ndarray) -> tuple[float, float]:
     peak = _signed_peak(true)
     extreme = observed.max() if peak >= 0 else observed.min()
     return (float(extreme) - peak) / abs(peak), peak
+
+
+def gear_damage(fatigue: FatigueModel, loads: np.ndarray) -> float:
+    """Damage of one flight of axle ``loads`` (n, 6) at the gear's governing hot spot."""
+    step = fatigue.flight(fatigue.new_state(), loads)
+    return fatigue.assess(step.damage, step.state, flight_cycles=1).gear_damage
 
 
 def gear_metrics(sim, offset: float, observed, position: str, fatigue: FatigueModel) -> dict:
@@ -129,12 +227,8 @@ def gear_metrics(sim, offset: float, observed, position: str, fatigue: FatigueMo
             "true_record_peak": true_record,
         }
 
-    def damage(loads: np.ndarray) -> float:
-        step = fatigue.flight(fatigue.new_state(), loads)
-        return fatigue.assess(step.damage, step.state, flight_cycles=1).gear_damage
-
-    true_damage = damage(on_obs)
-    result["damage_ratio"] = damage(obs) / true_damage if true_damage > 0 else float("nan")
+    true_damage = gear_damage(fatigue, on_obs)
+    result["damage_ratio"] = gear_damage(fatigue, obs) / true_damage if true_damage > 0 else float("nan")
     result["true_damage"] = true_damage
     return result
 
@@ -150,20 +244,36 @@ def run_scenario(args: tuple[int, dict]) -> dict:
     sims = {}
     out = {"index": index, "kind": scenario.kind, "scenario": scenario_dict, "conditions": {}}
     for name, (rate, noise, bias, option_change, aircraft_change, truth_change) in CONDITIONS.items():
-        key = json.dumps(truth_change, sort_keys=True)
-        if key not in sims:
-            definition = _truth_definition(truth_change)
-            sims[key] = (simulate_touchdown(scenario, definition), definition)
-        sim, definition = sims[key]
-        flight, offset = record_flight(
-            sim, scenario, suite, definition.cg_from_datum(scenario.cg_mac), rate=rate, noise=noise, bias=bias
-        )
+        if "drawn" in truth_change:
+            sample = truth_sample(index, truth_change["drawn"])
+            sim, flight, offset, _ = record_drawn_truth(scenario, sample, suite, rate, noise)
+        else:
+            key = json.dumps(truth_change, sort_keys=True)
+            if key not in sims:
+                definition = _truth_definition(truth_change)
+                sims[key] = (simulate_touchdown(scenario, definition), definition)
+            sim, definition = sims[key]
+            flight, offset = record_flight(
+                sim, scenario, suite, definition.cg_from_datum(scenario.cg_mac), rate=rate, noise=noise, bias=bias
+            )
         options = {"ambient_temperature": scenario.ambient_temperature}
-        options.update({k: v for k, v in option_change.items() if k != "ambient_temperature"})
+        options.update({k: v for k, v in option_change.items() if k not in ("ambient_temperature", "monte_carlo")})
         options["ambient_temperature"] += option_change.get("ambient_temperature", 0.0)
+        samples = option_change.get("monte_carlo", 0)
         start = time.process_time()
         try:
-            loads = observe(flight, _aircraft(aircraft_change), ObserverOptions(**options))
+            if samples:
+                uncertain = observe_uncertainty(
+                    flight,
+                    _aircraft(aircraft_change),
+                    UNCERTAINTY,
+                    samples,
+                    SEED + 100_001 + index,
+                    ObserverOptions(**options),
+                )
+                loads = uncertain.nominal
+            else:
+                loads = observe(flight, _aircraft(aircraft_change), ObserverOptions(**options))
         except ValueError as exc:
             out["conditions"][name] = {"error": str(exc)}
             continue
@@ -173,10 +283,17 @@ def run_scenario(args: tuple[int, dict]) -> dict:
             continue
         landing = loads.landings[0]
         out["conditions"][name] = {
-            "cpu_s": cpu,
+            "cpu_s": cpu - (uncertain.cpu_s if samples else 0.0),
             "contact_error_s": landing.contact_time - (sim.first_contact_time + offset),
             "gears": {p: gear_metrics(sim, offset, landing.gears[p], p, fatigue) for p in MAIN_GEAR_POSITIONS},
         }
+        if samples:
+            out["conditions"][name]["monte_carlo"] = {
+                "samples": samples,
+                "failed": len(uncertain.observations) - len(uncertain.observed),
+                "cpu_s": uncertain.cpu_s,
+                "gears": band_metrics(sim, offset, uncertain, fatigue),
+            }
     return out
 
 
@@ -218,6 +335,31 @@ def summarise(results: list[dict]) -> dict:
         entry["contact_error_ms_p95"] = (
             float(np.percentile(np.abs([row["contact_error_s"] for row in rows]), 95) * 1e3) if rows else None
         )
+        bands = [row["monte_carlo"] for row in rows if "monte_carlo" in row]
+        if bands:
+            entry["band"] = {
+                quantity: {
+                    "coverage": float(
+                        np.mean([b["gears"][p][quantity]["holds"] for b in bands for p in MAIN_GEAR_POSITIONS])
+                    ),
+                    "cases": len(bands) * len(MAIN_GEAR_POSITIONS),
+                    "width_median": float(
+                        np.median([b["gears"][p][quantity]["width"] for b in bands for p in MAIN_GEAR_POSITIONS])
+                    ),
+                    "p50_error_median": float(
+                        np.median(
+                            np.abs([b["gears"][p][quantity]["p50_error"] for b in bands for p in MAIN_GEAR_POSITIONS])
+                        )
+                    ),
+                }
+                for quantity in (*AXLE_LOAD_COMPONENTS, "damage")
+            }
+            entry["monte_carlo_samples"] = bands[0]["samples"]
+            entry["monte_carlo_failed_samples"] = int(sum(b["failed"] for b in bands))
+            entry["monte_carlo_cpu_s_median"] = float(np.median([b["cpu_s"] for b in bands]))
+            entry["monte_carlo_cpu_ratio_median"] = float(
+                np.median([b["cpu_s"] / r["cpu_s"] for b, r in zip(bands, rows)])
+            )
         summary[name] = entry
     return summary
 
@@ -242,11 +384,29 @@ def print_tables(summary: dict) -> None:
             f"{name:30s}{d['median']:8.3f}{d['p5']:8.3f}{d['p95']:8.3f}{d['worst_deviation']:11.3f}"
             f"{entry['contact_error_ms_p95']:15.2f}{entry['cpu_s_median']:8.3f}{entry['failures']:7d}"
         )
+    for name, entry in summary.items():
+        if "band" not in entry:
+            continue
+        print(
+            f"\nMonte Carlo band ({name}): {entry['monte_carlo_samples']} samples per flight, "
+            f"{entry['monte_carlo_failed_samples']} failed; CPU {entry['monte_carlo_cpu_s_median']:.2f} s per flight "
+            f"= {entry['monte_carlo_cpu_ratio_median']:.1f} x one nominal observation (medians)"
+        )
+        print(f"{'quantity':10s}{'coverage %':>12s}{'cases':>7s}{'width % med':>13s}{'|P50 err| % med':>17s}")
+        for quantity, b in entry["band"].items():
+            print(
+                f"{quantity:10s}{100 * b['coverage']:12.1f}{b['cases']:7d}{100 * b['width_median']:13.2f}"
+                f"{100 * b['p50_error_median']:17.2f}"
+            )
 
 
 def main() -> None:
     count = int(sys.argv[1]) if len(sys.argv) > 1 else 52
     processes = int(sys.argv[2]) if len(sys.argv) > 2 else 2
+    if len(sys.argv) > 3:  # conditions whose name contains one of these comma-separated words
+        wanted = sys.argv[3].split(",")
+        for name in [n for n in CONDITIONS if not any(w in n for w in wanted)]:
+            del CONDITIONS[name]
     scenarios = draw_scenarios(count, SEED)
     start = time.time()
     jobs = [(i, s.to_dict()) for i, s in enumerate(scenarios)]

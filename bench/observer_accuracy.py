@@ -65,6 +65,8 @@ IMPACT_WINDOW = 0.5
 UNCERTAINTY = load_uncertainty_specification()
 MC_SAMPLES = 19
 MC_CONDITION = "all drawn together + MC band"
+#: rough runway profile of the truth (models/gear/data/runways)
+ROUGH = "synthetic_rough_iso_b"
 
 #: name -> (rate Hz, noise, bias, observer option changes, observer definition change, truth change)
 CONDITIONS: dict[str, tuple[float, str, bool, dict, dict, dict]] = {
@@ -79,6 +81,28 @@ CONDITIONS: dict[str, tuple[float, str, bool, dict, dict, dict]] = {
     "IMU position +0.5 m x": (200.0, "none", False, {}, {"imu_dx": 0.5}, {}),
     "sensor biases": (200.0, "none", True, {}, {}, {}),
     "tyre friction -10 % (truth)": (200.0, "none", False, {}, {}, {"friction": 0.9}),
+    # rough runway truth (ISO 8608 class B, ~9 mm RMS): observer on an even runway, with the known profile at the
+    # scenario's touchdown distance, and with that distance 5 m off
+    "rough runway, observer even": (200.0, "none", False, {}, {}, {"runway": ROUGH}),
+    "rough runway, profile known": (
+        200.0,
+        "none",
+        False,
+        {"runway": ROUGH, "touchdown_distance": 0.0},
+        {},
+        {"runway": ROUGH},
+    ),
+    "rough runway, profile at +5 m": (
+        200.0,
+        "none",
+        False,
+        {"runway": ROUGH, "touchdown_distance": 5.0},
+        {},
+        {"runway": ROUGH},
+    ),
+    # time-step convergence: truth at 0.1 ms (base model default 0.4 ms), observer at 0.5 / 0.25 ms
+    "truth 0.1 ms, observer 0.5 ms": (200.0, "none", False, {}, {}, {"time_step": 1e-4}),
+    "truth 0.1 ms, observer 0.25 ms": (200.0, "none", False, {"time_step": 2.5e-4}, {}, {"time_step": 1e-4}),
     # truth parameters drawn from the uncertainty specification (one parameter, then all), observer nominal
     **{f"drawn {p}": (200.0, "none", False, {}, {}, {"drawn": [p]}) for p in UNCERTAINTY.parameters},
     MC_CONDITION: (200.0, "none", False, {"monte_carlo": MC_SAMPLES}, {}, {"drawn": UNCERTAINTY.parameters}),
@@ -251,7 +275,8 @@ def run_scenario(args: tuple[int, dict]) -> dict:
             key = json.dumps(truth_change, sort_keys=True)
             if key not in sims:
                 definition = _truth_definition(truth_change)
-                sims[key] = (simulate_touchdown(scenario, definition), definition)
+                truth = dataclasses.replace(scenario, runway=truth_change.get("runway", scenario.runway))
+                sims[key] = (simulate_touchdown(truth, definition, time_step=truth_change.get("time_step")), definition)
             sim, definition = sims[key]
             flight, offset = record_flight(
                 sim, scenario, suite, definition.cg_from_datum(scenario.cg_mac), rate=rate, noise=noise, bias=bias
@@ -259,6 +284,8 @@ def run_scenario(args: tuple[int, dict]) -> dict:
         options = {"ambient_temperature": scenario.ambient_temperature}
         options.update({k: v for k, v in option_change.items() if k not in ("ambient_temperature", "monte_carlo")})
         options["ambient_temperature"] += option_change.get("ambient_temperature", 0.0)
+        if "touchdown_distance" in option_change:  # the scenario's distance + the stated error, m
+            options["touchdown_distance"] = scenario.touchdown_distance + option_change["touchdown_distance"]
         samples = option_change.get("monte_carlo", 0)
         start = time.process_time()
         try:

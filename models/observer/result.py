@@ -40,6 +40,11 @@ class ObserverOptions:
       "zero" assumes the CG moves along the heading at contact.
     - ``bounce_gap`` s: weight-on-wheels off for less than this is a bounce of the same landing,
       longer starts a new landing cycle (touch-and-go).
+    - ``runway``: ``"even"`` or a known longitudinal profile (``models.gear.Runway.from_spec``: a shipped
+      profile name or a CSV path) with ``touchdown_distance``, the estimated distance of the main gears' first
+      contact from the threshold, m (not in the standard QAR suite: from GPS or the airport's records); the
+      observer's x axis along the heading at contact is taken as the runway's (crab <= 5 deg: < 0.4 % of the
+      distance rolled).
     """
 
     output_rate: float = 1000.0
@@ -51,6 +56,8 @@ class ObserverOptions:
     bounce_gap: float = 5.0
     kinematics: Literal["fused", "paper"] = "fused"
     lateral_velocity: Literal["side_force", "zero"] = "side_force"
+    runway: str = "even"
+    touchdown_distance: float | None = None
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import pinocchio as pin
@@ -108,6 +109,23 @@ class _Recorder:
         )
 
 
+@lru_cache(maxsize=8)
+def _runway(spec: str) -> Runway:
+    return Runway.from_spec(spec)
+
+
+def runway(options: ObserverOptions) -> Runway:
+    """The runway of ``options`` (``"even"`` or a profile with its touchdown distance); ObserverError if
+    the profile cannot be read or the touchdown distance is missing."""
+    try:
+        surface = _runway(options.runway)
+    except (OSError, ValueError):
+        raise ObserverError(f"runway profile {options.runway!r} not found or not a distance,elevation CSV") from None
+    if not surface.is_even and not (options.touchdown_distance is not None and np.isfinite(options.touchdown_distance)):
+        raise ObserverError("a runway profile needs the option touchdown_distance (m from the threshold)")
+    return surface
+
+
 def gear_blocks(model: pin.Model, base_joint: int) -> np.ndarray:
     """(start, size) of the velocity indices of each subtree hanging from ``base_joint`` (one per gear), (k, 2)."""
     blocks = []
@@ -131,7 +149,7 @@ class ObserverModel:
         self.options = options
         self.gear_model = build_aircraft_model(aircraft.gear, mass, cg_mac)
         self.model, self.data = self.gear_model.model, self.gear_model.data
-        self.gear_forces = GearForces(self.gear_model, Runway.from_spec("even"), options.ambient_temperature)
+        self.gear_forces = GearForces(self.gear_model, runway(options), options.ambient_temperature)
         self.mass = mass
         self.base_joint = self.gear_model.base_joint
         gears = self.gear_model.gears
@@ -159,15 +177,20 @@ class ObserverModel:
         self, quaternion: np.ndarray, angular_velocity: np.ndarray, velocity_world: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """(q0, v0): attitude, rates and CG velocity given, struts extended, wheels at rest, lowest
-        main tyre ``initial_clearance`` above the (even) runway."""
+        main tyre ``initial_clearance`` above the runway; on a profile the main wheels' mean x at the
+        option's ``touchdown_distance``."""
         model, data = self.model, self.data
         q = pin.neutral(model)
         q[3:7] = quaternion
         for name, index in self.gear_model.gears.items():
             q[index.strut_q] = self.extended[name]
         pin.forwardKinematics(model, data, q)
-        lowest = min(data.oMi[j].translation[2] for j in self.main_wheel_joints) - self.main_radius
-        q[2] = self.options.initial_clearance - lowest
+        bottoms = np.array([data.oMi[j].translation for j in self.main_wheel_joints])
+        bottoms[:, 2] -= self.main_radius
+        if not self.gear_forces.runway.is_even:
+            q[0] = self.options.touchdown_distance - bottoms[:, 0].mean()
+        ground = self.gear_forces.runway.elevation(q[0] + bottoms[:, 0], bottoms[:, 1])
+        q[2] = self.options.initial_clearance - np.min(bottoms[:, 2] - ground)
         v = np.zeros(model.nv)
         v[:3] = rotation_from_quaternion(quaternion).T @ velocity_world
         v[3:6] = angular_velocity

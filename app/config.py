@@ -9,7 +9,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, FilePath
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from app.private_files import read_secret
@@ -98,6 +98,11 @@ class Settings(BaseSettings):
         60.0, gt=0, description="/health/ready reports a worker consuming if one was seen within this."
     )
     scatter_factor: float = Field(3.0, ge=1, description="Scatter factor SF of FI = SF * D_LG (CS-25: >= 3).")
+    aircraft_definition: FilePath | None = Field(
+        None,
+        description="Aircraft definition JSON the observer uses (models/observer format); unset: the shipped "
+        "narrow-body.",
+    )
     hard_landing: dict[str, float | bool] | None = Field(
         None, description="Hard-landing thresholds overriding the defaults (app.processing.hard_landing)."
     )

@@ -56,6 +56,11 @@ GEAR_UNITS = {"MLG-L": "Left Main Gear", "MLG-R": "Right Main Gear", "NLG": "Nos
 TIME_STEP = 1e-3
 #: flown after the first main-gear contact, s
 AFTER_CONTACT = 3.5
+#: elevator (normalised command) per m/s of sink-speed error before contact: holds the trimmed sink into
+#: ground effect, where the trimmed 737 would otherwise level off and float
+SINK_HOLD_GAIN = 0.05
+#: a touchdown without contact by then has floated, s
+LONGEST_APPROACH = 20.0
 #: planned time from the start to the first contact, s (the observer fuses the 2 s before contact)
 BEFORE_CONTACT = 3.0
 #: sensors of this installation, structural frame (in): IMU in the electronics bay below the flight
@@ -340,13 +345,13 @@ class Touchdown:
 
 
 def draw_touchdowns(per_kind: int, seed: int, kinds: Sequence[str] = KINDS) -> list[Touchdown]:
-    """``per_kind`` touchdowns of each kind: level (wings level, 0.6-1.6 m/s), one-gear (roll 2-4 deg),
+    """``per_kind`` touchdowns of each kind: level (wings level, 0.8-1.8 m/s at the start), one-gear (roll 2-4 deg),
     crab (2-5 deg, a crosswind, wings level), hard (2.4-3.2 m/s, bounces)."""
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(per_kind):
         for kind in kinds:
-            sink = rng.uniform(2.4, 3.2) if kind == "hard" else rng.uniform(0.6, 1.6)
+            sink = rng.uniform(2.4, 3.2) if kind == "hard" else rng.uniform(0.8, 1.8)
             roll = rng.choice([-1.0, 1.0]) * rng.uniform(2.0, 4.0) if kind == "one_gear" else 0.0
             crab = rng.choice([-1.0, 1.0]) * rng.uniform(2.0, 5.0) if kind == "crab" else 0.0
             out.append(
@@ -354,7 +359,7 @@ def draw_touchdowns(per_kind: int, seed: int, kinds: Sequence[str] = KINDS) -> l
                     kind=kind,
                     seed=seed * 1000 + len(out),
                     fuel_kg=float(rng.uniform(3_000.0, 11_000.0)),
-                    airspeed_kt=float(rng.uniform(130.0, 145.0)),
+                    airspeed_kt=float(rng.uniform(120.0, 135.0)),
                     sink_speed=float(sink),
                     roll_deg=float(roll),
                     crab_deg=float(crab),
@@ -362,6 +367,10 @@ def draw_touchdowns(per_kind: int, seed: int, kinds: Sequence[str] = KINDS) -> l
                 )
             )
     return out
+
+
+class FloatedError(RuntimeError):
+    """The approach levelled off in ground effect and never touched down."""
 
 
 @dataclass
@@ -435,7 +444,11 @@ def fly(touchdown: Touchdown) -> Flown:
             raise RuntimeError(f"JSBSim gear unit {i} ({p}) missing")
     rows: list[list[float]] = []
     contact_time = math.inf
+    trim_elevator = fdm["fcs/elevator-cmd-norm"]
     while True:
+        if contact_time == math.inf:  # the pilot holds the sink speed into ground effect until contact
+            sink_error = touchdown.sink_speed - fdm["velocities/v-down-fps"] * FT
+            fdm["fcs/elevator-cmd-norm"] = trim_elevator + SINK_HOLD_GAIN * sink_error
         # state n (before the step) ...
         state = [
             fdm["simulation/sim-time-sec"],
@@ -481,11 +494,14 @@ def fly(touchdown: Touchdown) -> Flown:
             fdm["fcs/spoiler-cmd-norm"] = 1.0  # ground spoilers (lift dump) and idle at main-gear contact
             for engine in range(2):
                 fdm[f"fcs/throttle-cmd-norm[{engine}]"] = 0.0
-        if state[0] >= contact_time + AFTER_CONTACT or state[0] > BEFORE_CONTACT * 3 + AFTER_CONTACT:
+        if state[0] >= contact_time + AFTER_CONTACT or (contact_time == math.inf and state[0] > LONGEST_APPROACH):
             break
-    if contact_time == math.inf:
-        raise RuntimeError(f"{touchdown.name}: no main-gear contact")
     a = np.array(rows)
+    if contact_time == math.inf:
+        lowest = a[:, 10].argmin()
+        raise FloatedError(
+            f"{touchdown.name}: no main-gear contact (CG {a[lowest, 10]:.2f} m high at {a[lowest, 0]:.1f} s)"
+        )
     gear_columns = {p: 21 + 5 * k for k, p in enumerate(units)}
     return Flown(
         touchdown=touchdown,
@@ -646,7 +662,11 @@ def write_touchdowns(out: Path, touchdowns: Sequence[Touchdown], *, rate: float,
     (out / "aircraft.json").write_text(json.dumps(document, indent=1) + "\n")
     entries = []
     for touchdown in touchdowns:
-        flown = fly(touchdown)
+        try:
+            flown = fly(touchdown)
+        except FloatedError as exc:
+            entries.append({**dataclasses.asdict(touchdown), "error": str(exc)})
+            continue
         write_hdf5(qar_record(flown, document, rate=rate, noise=noise, values=values), out / f"{touchdown.name}.qar.h5")
         write_truth(out / f"{touchdown.name}.truth.h5", flown)
         entries.append({**dataclasses.asdict(touchdown), "first_contact": flown.first_contact})

@@ -93,15 +93,19 @@ def run(per_kind: int, seed: int, work: Path) -> list[dict]:
     rows = []
     for rate in RATES:
         folder = work / f"{rate:.0f}Hz"
-        write_touchdowns(folder, touchdowns, rate=rate)
-        qar = [folder / f"{t.name}.qar.h5" for t in touchdowns]
+        manifest = write_touchdowns(folder, touchdowns, rate=rate)
+        for entry in manifest["touchdowns"]:
+            if "error" in entry:
+                rows.append({"name": entry["kind"], "kind": entry["kind"], "rate": rate, "error": entry["error"]})
+        flown = [t for t, e in zip(touchdowns, manifest["touchdowns"], strict=True) if "error" not in e]
+        qar = [folder / f"{t.name}.qar.h5" for t in flown]
         start = time.time()
         try:
             observe_cli(qar, folder / "aircraft.json", folder / "loads.csv")
         except subprocess.CalledProcessError as exc:
             raise SystemExit(f"gearlife observe failed at {rate} Hz: {exc.stderr[-2000:]}") from None
         observed = read_loads_csv(folder / "loads.csv")
-        for touchdown, path in zip(touchdowns, qar, strict=True):
+        for touchdown, path in zip(flown, qar, strict=True):
             t_true, true = read_truth(folder / f"{touchdown.name}.truth.h5")
             row: dict = {"name": touchdown.name, "kind": touchdown.kind, "rate": rate}
             if (path.name, MAIN_GEAR_POSITIONS[0]) not in observed:
@@ -109,7 +113,7 @@ def run(per_kind: int, seed: int, work: Path) -> list[dict]:
                 continue
             row["gears"] = {p: gear_errors(*observed[(path.name, p)], t_true, true[p]) for p in MAIN_GEAR_POSITIONS}
             rows.append(row)
-        print(f"{rate:.0f} Hz: observed {len(touchdowns)} files through the CLI, {time.time() - start:.1f} s wall")
+        print(f"{rate:.0f} Hz: observed {len(flown)} files through the CLI, {time.time() - start:.1f} s wall")
     return rows
 
 

@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from app.config import get_settings
 from models.fatigue import FatigueModel, HotSpotSet
 
 if TYPE_CHECKING:
@@ -33,12 +34,16 @@ def fatigue_model() -> FatigueModel:
     return FatigueModel(HotSpotSet.load())
 
 
-@lru_cache
 def aircraft_definition() -> AircraftDefinition:
-    """The aircraft definition the observer uses (the shipped narrow-body)."""
+    """The aircraft definition the observer uses: ``GEARLIFE_AIRCRAFT_DEFINITION``, else the shipped narrow-body."""
+    return _aircraft_definition(get_settings().aircraft_definition)
+
+
+@lru_cache
+def _aircraft_definition(path: Path | None) -> AircraftDefinition:
     from models.observer import load_aircraft_definition
 
-    return load_aircraft_definition()
+    return load_aircraft_definition(path)
 
 
 def observer_version() -> str:
@@ -95,10 +100,15 @@ def code_version() -> str:
         return "unknown"
 
 
-@lru_cache
 def current_versions() -> Versions:
-    """The versions in force in this process."""
-    return Versions(observer_version(), aircraft_definition().sha256(), fatigue_model_version(), code_version())
+    """The versions in force in this process (the aircraft definition as the settings name it)."""
+    return _versions(get_settings().aircraft_definition)
+
+
+@lru_cache
+def _versions(aircraft_path: Path | None) -> Versions:
+    definition = _aircraft_definition(aircraft_path).sha256()
+    return Versions(observer_version(), definition, fatigue_model_version(), code_version())
 
 
 # ---------------------------------------------------------------- observed-load files

@@ -2,7 +2,9 @@
 
 The observer sees the QAR file only, with the aircraft definition built from the 737's published XML
 values; the truth is JSBSim's own gear forces. Tolerances from ``bench/observer_independent.py`` (200 Hz:
-Fz peak error 0.7-2.6 %, crab Fy 18-26 %), with margin, so a broken strut law, timing or axis fails.
+Fz peak error P95 2.4 %, crab Fy P95 48 %: the Fiala tyre's cornering stiffness is load independent, JSBSim's
+side force load proportional), with margin, so a broken strut law, timing or axis fails (a crab taken as
+no lateral velocity, or a side force of the wrong sign, is a 100 % Fy error).
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ pytest.importorskip("jsbsim")
 
 #: |peak error| / nRMS of Fz, and |peak error| of Fy in the crab (JSBSim's side force is load
 #: proportional, the Fiala tyre's slope is fixed at the nominal load)
-FZ_PEAK, FZ_NRMS, FY_PEAK = 0.05, 0.05, 0.40
+FZ_PEAK, FZ_NRMS, FY_PEAK = 0.05, 0.05, 0.60
 
 
 @pytest.fixture(scope="module")

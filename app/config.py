@@ -70,6 +70,15 @@ class Settings(BaseSettings):
         ge=1,
         description="uvicorn processes `gearlife serve` runs the API with (default: one per core, at most 8).",
     )
+    db_pool_size: int = Field(
+        10,
+        ge=1,
+        le=200,
+        description="Database connections per process, and the API's request threads (one connection each); "
+        "as many again may open briefly beyond it. Requests beyond the threads queue; a connection not free "
+        "within db_pool_timeout_s is a 503.",
+    )
+    db_pool_timeout_s: float = Field(10.0, gt=0, description="Longest wait for a pooled database connection (503).")
     worker_concurrency: int = Field(1, ge=1)
     redis_server: str | None = Field(
         None,

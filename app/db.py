@@ -71,13 +71,27 @@ class Base(DeclarativeBase):
     metadata = MetaData(naming_convention=NAMING_CONVENTION)
 
 
+def pool_options() -> dict[str, Any]:
+    """Connection-pool size, overflow and checkout timeout from the settings (see ``db_pool_size``)."""
+    settings = get_settings()
+    return {
+        "pool_size": settings.db_pool_size,
+        "max_overflow": settings.db_pool_size,
+        "pool_timeout": settings.db_pool_timeout_s,
+    }
+
+
 def make_engine(url: str) -> Engine:
-    """Engine for ``url``; SQLite gets foreign keys on, WAL and a busy timeout for concurrent writers."""
+    """Engine for ``url`` with the configured pool; SQLite gets foreign keys on, WAL and a busy timeout for
+    concurrent writers."""
     if url.startswith("sqlite"):
         database = make_url(url).database
-        if database and database != ":memory:":
-            Path(database).parent.mkdir(parents=True, exist_ok=True)
-        engine = create_engine(url, connect_args={"check_same_thread": False, "timeout": 30})
+        on_disk = bool(database) and database != ":memory:"
+        if on_disk:
+            Path(database).parent.mkdir(parents=True, exist_ok=True)  # type: ignore[arg-type]
+        engine = create_engine(
+            url, connect_args={"check_same_thread": False, "timeout": 30}, **(pool_options() if on_disk else {})
+        )
 
         @event.listens_for(engine, "connect")
         def _sqlite_pragmas(dbapi_connection: DBAPIConnection, _record: ConnectionPoolEntry) -> None:
@@ -88,7 +102,7 @@ def make_engine(url: str) -> Engine:
             cursor.close()
 
         return engine
-    return create_engine(url, pool_pre_ping=True)
+    return create_engine(url, pool_pre_ping=True, **pool_options())
 
 
 @lru_cache

@@ -7,7 +7,8 @@ import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
-from fastapi import FastAPI
+import sqlalchemy.exc
+from fastapi import FastAPI, Request, Response
 from starlette.concurrency import run_in_threadpool
 
 from app.auth.gate import RequestGate
@@ -25,8 +26,9 @@ from app.mappings.router import router as mappings_router
 from app.observability.logs import configure_logging
 from app.observability.metrics import RequestObservability
 from app.observability.router import router as metrics_router
-from app.problems import install_problem_handlers
+from app.problems import install_problem_handlers, problem_response
 from app.processing.router import router as processing_router
+from app.throttle import close_clients
 
 SWEEP_INTERVAL_S = 600.0
 
@@ -51,6 +53,21 @@ async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
     sweeper = asyncio.create_task(sweep_partial_uploads())
     yield
     sweeper.cancel()
+    await close_clients()
+
+
+async def database_busy(request: Request, exc: Exception) -> Response:
+    """503 problem (with ``Retry-After``) when no pooled connection came free in time or the database is
+    unreachable or busy: the client may retry; nothing internal is shown."""
+    log.warning("database busy or unreachable on %s %s: %s", request.method, request.url.path, type(exc).__name__)
+    return problem_response(
+        503,
+        "Service Unavailable",
+        "the database is busy or unreachable; retry shortly",
+        "database-unavailable",
+        instance=request.url.path,
+        headers={"Retry-After": "2"},
+    )
 
 
 def create_app() -> FastAPI:
@@ -67,6 +84,8 @@ def create_app() -> FastAPI:
     install_docs(app)
     install_dashboard(app)
     install_problem_handlers(app)
+    app.add_exception_handler(sqlalchemy.exc.TimeoutError, database_busy)
+    app.add_exception_handler(sqlalchemy.exc.OperationalError, database_busy)
     app.add_middleware(RequestGate, streaming_paths=UPLOAD_PATH)
     app.add_middleware(RequestObservability)  # outermost: sees every answer, the gate's too
     app.include_router(health_router)

@@ -37,7 +37,7 @@ class PageParams:
     offset: int
 
 
-def page_params(
+async def page_params(  # a coroutine (no I/O): no thread hop
     limit: Annotated[int, Query(ge=1, le=MAX_LIMIT, description="Page size.")] = 50,
     offset: Annotated[int, Query(ge=0, le=INT32_MAX, description="Items to skip.")] = 0,
 ) -> PageParams:

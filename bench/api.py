@@ -1,12 +1,19 @@
-"""HTTP API load benchmark: p50/p99 latency and throughput at 1, 10 and 50 concurrent clients.
+"""HTTP API load benchmark: p50/p99 latency and throughput at 1, 10 and 50 concurrent clients on a fleet of
+``AIRCRAFT`` aircraft, measured with ``FLIGHTS`` (1,000 then 10,000) flights stored, to show the cost of a read does
+not grow with the flights.
 
-Run: ``.venv/bin/python bench/api.py [seconds-per-cell]`` from the repository root. Starts a private
-API (SQLite and an embedded Redis in a temp dir, or ``GEARLIFE_DATABASE_URL``/``GEARLIFE_REDIS_URL``
-when set) twice in the same run: the baseline with one uvicorn process, then with
-``GEARLIFE_API_WORKERS`` processes (default: one per core), as ``gearlife serve`` runs it. The
-rate limit stays on (set far above the load) so its Redis round trip is part of every request.
-Endpoints: ``GET /v1/aircraft``, ``GET /v1/components/{id}/log-card`` and every fatigue ``GET``
-the app serves. Goal (issue 7): p99 <= 50 ms at 50 clients. Prints a table and writes
+Run: ``.venv/bin/python bench/api.py [seconds-per-cell]`` from the repository root. Starts a private API
+(``GEARLIFE_API_WORKERS`` uvicorn processes, default one per core, as ``gearlife serve`` runs it) on SQLite and an
+embedded Redis in a temp dir, or on ``GEARLIFE_DATABASE_URL``/``GEARLIFE_REDIS_URL`` when set (the database is
+emptied first: give it a scratch one). The rate limit stays on (set far above the load) so its Redis round trip is
+part of every request. The fleet is written straight to the app's tables (aircraft, components, log cards, flight
+files, flights, observations, landings, damage rows, state and assessment per component, as the pipeline leaves
+them, with made-up damage figures), then :func:`app.fatigue.service.refresh_read_summaries` runs as at a damage
+commit. Endpoints: ``GET /v1/aircraft``, ``GET /v1/components/{id}/log-card``, the per-component and per-gear
+fatigue, the fleet summary sorted by the fatigue index including imputed damage, and ``GET /health/live`` as the
+baseline (no database, no key): the machine is shared, so each endpoint's p99 is also given as a ratio to the
+baseline's at the same clients in the same run, and each figure at 10,000 flights as a ratio to 1,000.
+Goal (issues 7 and 10): p99 <= 50 ms at 50 clients, not growing with the flights. Prints a table and writes
 ``bench/results/api.json``.
 
 The load generator is a small keep-alive HTTP/1.1 client on asyncio streams (a full HTTP client would
@@ -26,8 +33,9 @@ import subprocess
 import sys
 import tempfile
 import time
-from datetime import UTC, datetime
+from datetime import UTC, datetime, timedelta
 from pathlib import Path
+from typing import Any
 
 import httpx
 import numpy as np
@@ -37,9 +45,12 @@ sys.path.insert(0, str(ROOT))
 
 RESULTS = ROOT / "bench" / "results" / "api.json"
 CLIENTS = (1, 10, 50)
+FLIGHTS = (1_000, 10_000)
 P99_GOAL_MS = 50.0
-AIRCRAFT = 20
+AIRCRAFT = 100
 HEADER = "X-API-Key"
+BASELINE = "GET /health/live"
+T0 = datetime(2025, 12, 1, 8, 0, tzinfo=UTC)
 
 
 def free_port() -> int:
@@ -49,10 +60,12 @@ def free_port() -> int:
 
 
 async def client_loop(port: int, request: bytes, until: float, latencies: list[float], errors: list[int]) -> None:
-    """One keep-alive connection sending ``request`` back to back until ``until``."""
+    """One keep-alive connection sending ``request`` back to back until ``until`` (at least once)."""
     reader, writer = await asyncio.open_connection("127.0.0.1", port)
     try:
-        while time.perf_counter() < until:
+        first = True
+        while first or time.perf_counter() < until:
+            first = False
             start = time.perf_counter()
             writer.write(request)
             head = await reader.readuntil(b"\r\n\r\n")
@@ -92,54 +105,260 @@ def measure(port: int, path: str, key: str, clients: int, seconds: float) -> dic
     }
 
 
-def seed(base: str, key: str) -> dict[str, str]:
-    """A small fleet: aircraft, installed main-gear components with log cards. Returns the endpoints."""
-    with httpx.Client(base_url=base, headers={HEADER: key}, timeout=30) as api:
-        component_id = aircraft_id = None
-        for n in range(AIRCRAFT):
-            aircraft = api.post(
-                "/v1/aircraft", json={"registration": f"D-B{n:03d}", "msn": str(n), "aircraft_type": "A320"}
+def pairs(session: Any, statement: Any) -> dict[Any, Any]:
+    """The two-column rows of ``statement`` as a dict."""
+    return {key: value for key, value in session.execute(statement)}
+
+
+def seed_fleet(operator_id: int) -> dict[str, Any]:
+    """``AIRCRAFT`` aircraft, a main-gear strut installed at each MLG position (inducted with some cycles, so
+    imputed damage counts), no flights yet. Returns the ids the flights and endpoints need."""
+    from sqlalchemy import insert, select
+
+    from app.db import get_sessionmaker
+    from app.fleet.tables import Aircraft, Component, GearPosition, LogCardEntry
+
+    with get_sessionmaker()() as session:
+        aircraft = [
+            Aircraft(
+                operator_id=operator_id,
+                registration=f"D-B{n:03d}",
+                msn=str(n),
+                aircraft_type="A320",
+                gear_positions=[GearPosition(position=p) for p in ("NLG", "MLG-L", "MLG-R")],
             )
-            aircraft_id = aircraft_id or aircraft.raise_for_status().json()["id"]
-            fitted_to = aircraft.json()["id"]
-            for side in ("L", "R"):
-                component = (
-                    api.post(
-                        "/v1/components",
-                        json={
-                            "part_number": "201587001",
-                            "serial_number": f"B-{n}-{side}",
-                            "life_limit_cycles": 60000,
-                            "cycles_since_new_at_induction": 1000 + n,
-                        },
+            for n in range(AIRCRAFT)
+        ]
+        session.add_all(aircraft)
+        session.flush()
+        components = [
+            {
+                "operator_id": operator_id,
+                "part_number": "201587001",
+                "serial_number": f"B-{n}-{side}",
+                "description": "",
+                "life_limit_cycles": 60000,
+                "cycles_since_new_at_induction": 100 * n,
+            }
+            for n in range(AIRCRAFT)
+            for side in ("L", "R")
+        ]
+        session.execute(insert(Component), components)
+        component_ids = session.scalars(
+            select(Component.id).where(Component.operator_id == operator_id).order_by(Component.id)
+        ).all()
+        gears = []  # (aircraft id, position, gear position id, component id)
+        for n, a in enumerate(aircraft):
+            mains = [p for p in a.gear_positions if p.position != "NLG"]
+            for p, component_id in zip(sorted(mains, key=lambda p: p.position), component_ids[2 * n : 2 * n + 2]):
+                gears.append((a.id, p.position, p.id, component_id))
+        session.execute(
+            insert(LogCardEntry),
+            [
+                {
+                    "component_id": component_id,
+                    "event": "install",
+                    "aircraft_id": aircraft_id,
+                    "gear_position_id": position_id,
+                    "performed_at": T0,
+                    "aircraft_cycles": 0,
+                    "reason": "",
+                    "release_certificate": "",
+                    "performed_by": "",
+                }
+                for aircraft_id, _, position_id, component_id in gears
+            ],
+        )
+        entries = pairs(
+            session,
+            select(LogCardEntry.component_id, LogCardEntry.id).where(LogCardEntry.component_id.in_(component_ids)),
+        )
+        session.commit()
+    return {"gears": gears, "entries": entries}
+
+
+def seed_flights(operator_id: int, fleet: dict[str, Any], first: int, last: int) -> None:
+    """Flights ``first`` .. ``last - 1`` of the fleet (round robin over the aircraft), each with its file, observation,
+    one landing (one in 50 hard) and a damage row per main-gear strut; then each strut's state and assessment and
+    the read summaries, as a damage commit leaves them."""
+    from sqlalchemy import func, insert, select
+
+    from app.db import get_sessionmaker
+    from app.fatigue.service import refresh_read_summaries
+    from app.fatigue.tables import ComponentFatigueState, DamageContribution, FatigueResult
+    from app.flights.tables import Flight, FlightFile
+    from app.processing.engine import current_versions
+    from app.processing.tables import FlightObservation, ObservedLanding
+
+    versions = current_versions()
+    rng = np.random.default_rng(first)
+    by_aircraft: dict[int, list[tuple[str, int]]] = {}
+    for aircraft_id, position, _, component_id in fleet["gears"]:
+        by_aircraft.setdefault(aircraft_id, []).append((position, component_id))
+    aircraft_ids = sorted(by_aircraft)
+    with get_sessionmaker()() as session:
+        for start in range(first, last, 2000):  # in batches: bounded memory, ids read back per batch
+            numbers = range(start, min(last, start + 2000))
+            session.execute(
+                insert(FlightFile),
+                [
+                    {
+                        "operator_id": operator_id,
+                        "sha256": f"{i:064x}",
+                        "size_bytes": 1,
+                        "original_filename": "",
+                        "content_type": "",
+                        "detected_format": "hdf5",
+                        "storage_path": f"{i:064x}",
+                    }
+                    for i in numbers
+                ],
+            )
+            files = dict(
+                session.execute(
+                    select(FlightFile.sha256, FlightFile.id).where(
+                        FlightFile.operator_id == operator_id, FlightFile.sha256.in_([f"{i:064x}" for i in numbers])
                     )
-                    .raise_for_status()
-                    .json()
-                )
-                api.post(
-                    f"/v1/components/{component['id']}/log-card",
-                    json={
-                        "event": "install",
-                        "aircraft_id": fitted_to,
-                        "position": f"MLG-{side}",
-                        "performed_at": "2025-12-01T08:00:00+00:00",
-                        "aircraft_cycles": 1000 + n,
-                    },
-                ).raise_for_status()
-                component_id = component_id or component["id"]
-        spec = api.get("/openapi.json").raise_for_status().json()
-    endpoints = {
+                ).all()
+            )
+            session.execute(
+                insert(Flight),
+                [
+                    {
+                        "operator_id": operator_id,
+                        "aircraft_id": aircraft_ids[i % AIRCRAFT],
+                        "flight_file_id": files[f"{i:064x}"],
+                        "status": "processed",
+                    }
+                    for i in numbers
+                ],
+            )
+            flights = pairs(
+                session, select(Flight.flight_file_id, Flight.id).where(Flight.flight_file_id.in_(files.values()))
+            )
+            flight_of = {i: flights[files[f"{i:064x}"]] for i in numbers}
+            session.execute(
+                insert(FlightObservation),
+                [
+                    {
+                        "flight_id": flight_of[i],
+                        "observer_version": versions.observer_version,
+                        "aircraft_sha256": versions.aircraft_sha256,
+                        "channels_used": [],
+                        "quality": {},
+                    }
+                    for i in numbers
+                ],
+            )
+            observations = pairs(
+                session,
+                select(FlightObservation.flight_id, FlightObservation.id).where(
+                    FlightObservation.flight_id.in_(flight_of.values())
+                ),
+            )
+            touchdown = {i: T0 + timedelta(hours=i // AIRCRAFT, minutes=i % AIRCRAFT) for i in numbers}
+            session.execute(
+                insert(ObservedLanding),
+                [
+                    {
+                        "observation_id": observations[flight_of[i]],
+                        "flight_id": flight_of[i],
+                        "aircraft_id": aircraft_ids[i % AIRCRAFT],
+                        "landing_index": 0,
+                        "touchdown_time_s": 2.0,
+                        "touchdown_at": touchdown[i],
+                        "bounced": False,
+                        "sink_speed": 1.0,
+                        "normal_load_factor": 1.2,
+                        "gross_weight": 60000.0,
+                        "hard_landing": i % 50 == 0,
+                        "hard_landing_checks": [],
+                    }
+                    for i in numbers
+                ],
+            )
+            landings = pairs(
+                session,
+                select(ObservedLanding.flight_id, ObservedLanding.id).where(
+                    ObservedLanding.flight_id.in_(flight_of.values())
+                ),
+            )
+            rows = []
+            for i in numbers:
+                sequence = i // AIRCRAFT  # each aircraft's i-th flight is its struts' i-th landing
+                for position, component_id in by_aircraft[aircraft_ids[i % AIRCRAFT]]:
+                    increment = float(rng.lognormal(np.log(2e-6), 0.5))
+                    rows.append(
+                        {
+                            "component_id": component_id,
+                            "model_version": versions.model_version,
+                            "sequence": sequence,
+                            "landing_id": landings[flight_of[i]],
+                            "flight_id": flight_of[i],
+                            "log_card_entry_id": fleet["entries"][component_id],
+                            "position": position,
+                            "touchdown_at": touchdown[i],
+                            "closed_damage_max": increment,
+                            "damage_increment": increment,
+                            "d_lg": increment * (sequence + 1),
+                            "fatigue_index": 3 * increment * (sequence + 1),
+                        }
+                    )
+            session.execute(insert(DamageContribution), rows)
+        component_ids = [component_id for *_, component_id in fleet["gears"]]
+        totals = dict(
+            session.execute(
+                select(DamageContribution.component_id, func.sum(DamageContribution.damage_increment))
+                .where(DamageContribution.component_id.in_(component_ids))
+                .group_by(DamageContribution.component_id)
+            ).all()
+        )
+        n = last // AIRCRAFT
+        states = {s.component_id: s for s in session.scalars(select(ComponentFatigueState)).all()}
+        for component_id in component_ids:
+            d_lg = float(totals[component_id])
+            result = FatigueResult(
+                component_id=component_id,
+                model_version=versions.model_version,
+                flight_cycles=n,
+                d_lg=d_lg,
+                fatigue_index=3 * d_lg,
+                scatter_factor=3.0,
+                damage_rate=1.0,
+                remaining_useful_life=1 - 3 * d_lg,
+                remaining_flight_cycles=(1 - 3 * d_lg) / (3 * d_lg) * n,
+                remaining_reason=None,
+                governing_hot_spot="axle-1",
+                governing_plane_deg=30.0,
+                coverage={"landings_observed": n},
+                provenance=versions.as_json(),
+            )
+            session.add(result)
+            session.flush()
+            state = states.get(component_id) or ComponentFatigueState(
+                component_id=component_id, model_version=versions.model_version, rainflow_state={}, damage=[]
+            )
+            state.flights_counted, state.result_id = n, result.id
+            state.cycles_since_new = n
+            state.certified_life_remaining = 60000 - n
+            state.remaining_cycles = min(result.remaining_flight_cycles, 60000 - n)
+            state.governing_limit = "fatigue" if result.remaining_flight_cycles < 60000 - n else "certified_life"
+            session.add(state)
+        session.flush()
+        refresh_read_summaries(session, component_ids, versions.model_version)
+        session.commit()
+
+
+def endpoints(fleet: dict[str, Any]) -> dict[str, str]:
+    aircraft_id, position, _, component_id = fleet["gears"][len(fleet["gears"]) // 2]
+    return {
+        BASELINE: "/health/live",
         "GET /v1/aircraft": "/v1/aircraft",
         "GET /v1/components/{id}/log-card": f"/v1/components/{component_id}/log-card",
+        "GET /v1/components/{id}/fatigue": f"/v1/components/{component_id}/fatigue",
+        "GET /v1/aircraft/{id}/gears/{position}/fatigue": f"/v1/aircraft/{aircraft_id}/gears/{position}/fatigue",
+        "GET /v1/fleet/gears?sort=fatigue_index_with_imputed": "/v1/fleet/gears?sort=fatigue_index_with_imputed",
     }
-    fatigue = {  # the fatigue read endpoints, where the app has them
-        "/v1/components/{component_id}/fatigue": f"/v1/components/{component_id}/fatigue",
-        "/v1/components/{component_id}/fatigue/history": f"/v1/components/{component_id}/fatigue/history",
-        "/v1/aircraft/{aircraft_id}/gears/{position}/fatigue": f"/v1/aircraft/{aircraft_id}/gears/MLG-L/fatigue",
-        "/v1/fleet/gears": "/v1/fleet/gears",
-    }
-    endpoints.update({f"GET {path}": url for path, url in fatigue.items() if "get" in spec["paths"].get(path, {})})
-    return endpoints
 
 
 def start_api(env: dict[str, str], port: int, workers: int) -> subprocess.Popen[bytes]:
@@ -160,12 +379,36 @@ def start_api(env: dict[str, str], port: int, workers: int) -> subprocess.Popen[
     raise SystemExit("the API did not become ready")
 
 
+def empty_database(url: str) -> None:
+    """Drop every table of a scratch database (``GEARLIFE_DATABASE_URL`` given), so the run starts from a new schema."""
+    from sqlalchemy import MetaData
+
+    from app.db import make_engine
+
+    engine = make_engine(url)
+    try:
+        metadata = MetaData()
+        metadata.reflect(engine)
+        metadata.drop_all(engine)
+        with engine.begin() as conn:
+            conn.exec_driver_sql("DROP TABLE IF EXISTS alembic_version")
+    finally:
+        engine.dispose()
+
+
+def load_average() -> float:
+    return os.getloadavg()[0]
+
+
 def main() -> None:
-    seconds = float(sys.argv[1]) if len(sys.argv) > 1 else 4.0
+    seconds = float(sys.argv[1]) if len(sys.argv) > 1 else 3.0
     from app.broker import EmbeddedRedis
     from app.config import Settings
 
-    workers = Settings().api_workers
+    settings = Settings()
+    workers = settings.api_workers
+    rows: list[dict[str, Any]] = []
+    seed_s: dict[int, float] = {}
     with tempfile.TemporaryDirectory(prefix="gl-bench-") as tmp:
         env = {**os.environ, "GEARLIFE_DATA_DIR": f"{tmp}/var", "GEARLIFE_RATE_LIMIT_PER_MINUTE": str(10**9)}
         redis = None
@@ -174,32 +417,35 @@ def main() -> None:
             env["GEARLIFE_REDIS_URL"] = redis.url
         os.environ.update(env)
         from app.auth.service import create_api_key, create_operator
-        from app.config import get_settings
-        from app.db import get_sessionmaker, upgrade_database
+        from app.db import clear_caches, get_sessionmaker, upgrade_database
 
-        get_settings.cache_clear()
-        upgrade_database(get_settings().resolved_database_url)
+        clear_caches()
+        url = Settings().resolved_database_url
+        if "GEARLIFE_DATABASE_URL" in os.environ:
+            empty_database(url)
+        upgrade_database(url)
         with get_sessionmaker()() as session:
             operator = create_operator(session, f"bench-{os.getpid()}")
-            key = create_api_key(session, operator.id, ["read", "upload", "admin"], "bench")[1]
-        rows = []
-        endpoints: dict[str, str] | None = None
+            operator_id = operator.id
+            key = create_api_key(session, operator_id, ["read"], "bench")[1]
+        fleet = seed_fleet(operator_id)
+        paths = endpoints(fleet)
+        stored = 0
         try:
-            for processes in sorted({1, workers}):
+            for flights in FLIGHTS:
+                started = time.perf_counter()
+                seed_flights(operator_id, fleet, stored, flights)
+                seed_s[flights], stored = time.perf_counter() - started, flights
                 port = free_port()
-                api = start_api(env, port, processes)
+                api = start_api(env, port, workers)
                 try:
-                    endpoints = endpoints or seed(f"http://127.0.0.1:{port}", key)
-                    for name, path in endpoints.items():
+                    for name, path in paths.items():
                         measure(port, path, key, 10, 0.5)  # warm up every process
                         for clients in CLIENTS:
+                            load = load_average()
+                            cell = measure(port, path, key, clients, seconds)
                             rows.append(
-                                {
-                                    "processes": processes,
-                                    "endpoint": name,
-                                    "clients": clients,
-                                    **measure(port, path, key, clients, seconds),
-                                }
+                                {"flights": flights, "endpoint": name, "clients": clients, "load_1min": load, **cell}
                             )
                 finally:
                     api.send_signal(signal.SIGTERM)
@@ -207,20 +453,29 @@ def main() -> None:
         finally:
             if redis:
                 redis.stop()
+    cells = {(r["flights"], r["endpoint"], r["clients"]): r for r in rows}
+    for r in rows:
+        r["p99_vs_baseline"] = r["p99_ms"] / cells[(r["flights"], BASELINE, r["clients"])]["p99_ms"]
+        if r["flights"] != FLIGHTS[0]:
+            first = cells[(FLIGHTS[0], r["endpoint"], r["clients"])]
+            r["p99_vs_fewer_flights"] = r["p99_ms"] / first["p99_ms"]
+            r["p50_vs_fewer_flights"] = r["p50_ms"] / first["p50_ms"]
     print(
-        f"{'processes':>9} {'endpoint':<42} {'clients':>7} {'requests':>8} {'errors':>6} {'p50 ms':>8} {'p99 ms':>8} {'req/s':>8}  goal p99<={P99_GOAL_MS:g} ms at 50"
+        f"{AIRCRAFT} aircraft, {2 * AIRCRAFT} struts, {workers} API processes, DB pool {settings.db_pool_size}; "
+        f"seeding: " + ", ".join(f"{n} flights {t:.0f} s" for n, t in seed_s.items())
+    )
+    print(
+        f"{'flights':>7} {'endpoint':<52} {'clients':>7} {'load':>5} {'req':>6} {'err':>4} {'p50 ms':>7} {'p99 ms':>7} "
+        f"{'req/s':>6} {'p99/base':>8} {'p99/1k':>6}  goal p99<={P99_GOAL_MS:g} ms at 50"
     )
     for r in rows:
         verdict = ("PASS" if r["p99_ms"] <= P99_GOAL_MS else "NOT MET") if r["clients"] == 50 else ""
+        growth = f"{r['p99_vs_fewer_flights']:6.2f}" if "p99_vs_fewer_flights" in r else f"{'':6}"
         print(
-            f"{r['processes']:>9} {r['endpoint']:<42} {r['clients']:>7} {r['requests']:>8} {r['errors']:>6} {r['p50_ms']:>8.1f} {r['p99_ms']:>8.1f} {r['throughput_rps']:>8.0f}  {verdict}"
+            f"{r['flights']:>7} {r['endpoint']:<52} {r['clients']:>7} {r['load_1min']:>5.1f} {r['requests']:>6} "
+            f"{r['errors']:>4} {r['p50_ms']:>7.1f} {r['p99_ms']:>7.1f} {r['throughput_rps']:>6.0f} "
+            f"{r['p99_vs_baseline']:>8.2f} {growth}  {verdict}"
         )
-    baseline = {(r["endpoint"], r["clients"]): r for r in rows if r["processes"] == 1}
-    for r in rows:
-        if r["processes"] != 1:
-            b = baseline[(r["endpoint"], r["clients"])]
-            r["throughput_vs_1_process"] = r["throughput_rps"] / b["throughput_rps"]
-            r["p99_vs_1_process"] = r["p99_ms"] / b["p99_ms"]
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(
         json.dumps(
@@ -228,9 +483,11 @@ def main() -> None:
                 "when": datetime.now(UTC).isoformat(timespec="seconds"),
                 "machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
                 "seconds_per_cell": seconds,
-                "database": "sqlite"
-                if "GEARLIFE_DATABASE_URL" not in os.environ or os.environ["GEARLIFE_DATABASE_URL"].startswith("sqlite")
-                else "postgresql",
+                "aircraft": AIRCRAFT,
+                "api_processes": workers,
+                "db_pool_size": settings.db_pool_size,
+                "seeding_s": seed_s,
+                "database": "sqlite" if url.startswith("sqlite") else "postgresql",
                 "p99_goal_ms_at_50_clients": P99_GOAL_MS,
                 "rows": rows,
             },

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Awaitable, Callable
 from typing import Annotated
 
 from fastapi import Depends, Request
@@ -14,13 +14,17 @@ from app.config import get_settings
 from app.db import get_session
 from app.problems import Problem
 
-SessionDep = Annotated[Session, Depends(get_session)]
+#: the request's session: closed as soon as the route function returns (before the response is serialised), and
+#: at most ``db_pool_size`` at once per process (a request waits for one without holding a thread), so requests
+#: never queue on the connection pool while holding its connections
+SessionDep = Annotated[Session, Depends(get_session, scope="function", max_concurrency=get_settings().db_pool_size)]
 
 
-def require_scope(*scopes: str) -> Callable[..., Principal]:
-    """Dependency factory: the gate's principal (401 without one), holding one of ``scopes`` (403)."""
+def require_scope(*scopes: str) -> Callable[..., Awaitable[Principal]]:
+    """Dependency factory: the gate's principal (401 without one), holding one of ``scopes`` (403). A coroutine
+    (no I/O), so it runs on the event loop instead of costing a thread hop per request."""
 
-    def dependency(request: Request) -> Principal:
+    async def dependency(request: Request) -> Principal:
         principal = principal_of(request.scope)
         if principal is None:
             raise unauthorized("send an API key", get_settings().api_key_header)

@@ -17,7 +17,7 @@ from starlette.concurrency import run_in_threadpool
 from starlette.datastructures import Headers
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-from app.auth.service import Principal, principal_for
+from app.auth.service import Principal, principal_for, remembered_principal
 from app.config import Settings, get_settings
 from app.problems import Problem, problem_response
 from app.throttle import over_rate
@@ -101,15 +101,6 @@ def replay(body: bytes, receive: Receive) -> Receive:
     return replayed
 
 
-def admit(presented: str, settings: Settings) -> tuple[Principal | None, int | None]:
-    """The key's principal (None if not authenticated) and, if it is over its rate limit, the seconds
-    until it may send again (one thread-pool hop for both)."""
-    principal = principal_for(presented)
-    if principal is None:
-        return None, None
-    return principal, over_rate(settings.broker_url, principal.key_prefix, settings.rate_limit_per_minute)
-
-
 class RequestGate:
     """The middleware. ``streaming_paths`` (a regex on the path) are POST routes that read their own body."""
 
@@ -154,7 +145,7 @@ class RequestGate:
         if not presented:
             raise unauthorized(f"send an API key in the {header} header", header)
         try:
-            principal, retry_after = await run_in_threadpool(admit, presented, settings)
+            principal = remembered_principal(presented) or await run_in_threadpool(principal_for, presented)
         except SQLAlchemyError:
             log.warning("API key check: database unreachable", exc_info=True)
             raise Problem(
@@ -162,6 +153,7 @@ class RequestGate:
             ) from None
         if principal is None:
             raise unauthorized("unknown, revoked or expired API key", header)
+        retry_after = await over_rate(settings.broker_url, principal.key_prefix, settings.rate_limit_per_minute)
         if retry_after is not None:
             raise Problem(
                 429,

@@ -120,13 +120,17 @@ PRINCIPAL_CACHE = timedelta(seconds=2)
 recent_keys = _RecentKeys()
 
 
+def remembered_principal(presented: str) -> Principal | None:
+    """The principal of ``presented`` if this process authenticated it within :data:`PRINCIPAL_CACHE` (no I/O:
+    the event loop asks this first, and goes to a thread for :func:`principal_for` only when it is None)."""
+    return recent_keys.get(hash_key(presented))
+
+
 def principal_for(presented: str) -> Principal | None:
-    """Authenticate ``presented`` (in a short session of its own, closed before any request body is read,
-    or from :data:`recent_keys`) and note the use (``last_used_at``, at most once per ``LAST_USED_RESOLUTION``)."""
+    """Authenticate ``presented`` against the database, in a short session of its own (closed before any request
+    body is read), remember it in :data:`recent_keys` and note the use (``last_used_at``, at most once per
+    ``LAST_USED_RESOLUTION``)."""
     digest = hash_key(presented)
-    principal = recent_keys.get(digest)
-    if principal is not None:
-        return principal
     with get_sessionmaker()() as session:
         key = authenticate(session, presented)
         if key is None:

@@ -7,9 +7,10 @@ from typing import Annotated, Literal
 from fastapi import APIRouter, Query, Request, Response
 
 from app.auth.dependencies import Reader, SessionDep
+from app.config import get_settings
 from app.fatigue import service
 from app.fatigue.schemas import ComponentFatigue, FatigueHistoryPoint, GearFatigue
-from app.fields import PathId, QueryId, RegistrationFilter, TextFilter
+from app.fields import INT32_MAX, PathId, QueryId, RegistrationFilter, TextFilter
 from app.pagination import Page, Pagination, paginate
 from app.problems import problem_responses
 from app.vocabulary import GearPositionName
@@ -53,14 +54,29 @@ def fleet_gears(
     position: GearPositionName | None = None,
     governing_limit: Literal["fatigue", "certified_life"] | None = None,
     min_fatigue_index: Annotated[float | None, Query(ge=0, le=1e6)] = None,
+    status: Annotated[
+        service.GearStatus | None,
+        Query(
+            description="exceeded: FI >= 1 or no certified life or remaining cycles left; coming_due: FI or "
+            "remaining cycles past the thresholds below; ok: neither; no_data: no component or no landing counted."
+        ),
+    ] = None,
+    coming_due_fatigue_index: Annotated[
+        float | None, Query(gt=0, le=1, description="Default: GEARLIFE_DASHBOARD_COMING_DUE_FATIGUE_INDEX.")
+    ] = None,
+    coming_due_remaining_cycles: Annotated[
+        int | None, Query(ge=0, le=INT32_MAX, description="Default: GEARLIFE_DASHBOARD_COMING_DUE_REMAINING_CYCLES.")
+    ] = None,
     sort: service.SortKey = "fatigue_index",
     order: Literal["asc", "desc"] = "desc",
 ) -> Page[GearFatigue]:
-    """Every gear of the operator's fleet with its fitted component and fatigue, for dashboards.
+    """Every gear of the operator's fleet with its fitted component and fatigue (with the imputed damage of
+    cycles without flight data in ``coverage``), for dashboards.
 
     Sorted by ``sort`` (nulls last, then aircraft and position), filtered by aircraft, registration,
-    type, position, governing limit or a minimum fatigue index.
+    type, position, governing limit, a minimum fatigue index or status.
     """
+    settings = get_settings()
     stmt = service.gear_query(
         principal.operator_id,
         aircraft_id=aircraft_id,
@@ -69,6 +85,15 @@ def fleet_gears(
         position=position,
         governing_limit=governing_limit,
         min_fatigue_index=min_fatigue_index,
+        status=None
+        if status is None
+        else service.status_condition(
+            status,
+            coming_due_fatigue_index or settings.dashboard_coming_due_fatigue_index,
+            settings.dashboard_coming_due_remaining_cycles
+            if coming_due_remaining_cycles is None
+            else coming_due_remaining_cycles,
+        ),
         sort=sort,
         descending=order == "desc",
     )

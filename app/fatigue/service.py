@@ -1,38 +1,46 @@
 """Reading fatigue results: per component, per gear position, the fleet summary and FI history.
 
 Everything is read from rows the processing pipeline keeps current (one state row per component
-and model version pointing at its latest assessment), so a request costs a few indexed queries
-whatever the number of flights stored.
+and model version pointing at its latest assessment, with the summaries of
+:func:`refresh_read_summaries`; one imputed damage rate per part number), so a request costs a few
+indexed queries whatever the number of flights stored; only the FI history pages through damage rows.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from typing import Any, Literal
 
 import numpy as np
-from sqlalchemy import Select, and_, case, func, select
+from sqlalchemy import ColumnElement, Select, and_, case, func, or_, select, true
+from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.orm import Session, defer
 
 from app.config import get_settings
 from app.db import utcnow
 from app.fatigue.schemas import ComponentFatigue, Fatigue, FatigueHistoryPoint, GearFatigue, Installation
-from app.fatigue.tables import ComponentFatigueState, DamageContribution, FatigueResult
-from app.fleet.service import get_aircraft, get_component, get_log_card
+from app.fatigue.tables import ComponentFatigueState, DamageContribution, FatigueResult, ImputedDamageRate
+from app.fleet.service import get_component, get_log_card
 from app.fleet.tables import Aircraft, Component, GearPosition, LogCardEntry
 from app.processing.engine import current_versions
 from app.processing.tables import ObservedLanding
-from app.tenancy import where_equal
+from app.tenancy import not_found, where_equal
 from app.vocabulary import LogCardEvent
 
-#: fleet-summary sort keys -> column
+#: fleet-summary sort keys
 SortKey = Literal[
     "fatigue_index",
+    "fatigue_index_with_imputed",
     "remaining_cycles",
     "remaining_flight_cycles",
+    "remaining_flight_cycles_with_imputed",
     "certified_life_remaining",
     "flight_cycles",
     "registration",
 ]
+#: a gear's status, as the dashboard shows it: ``exceeded`` (FI >= 1, or no certified life or remaining
+#: cycles left), ``coming_due`` (FI or remaining cycles past a threshold), ``ok``, ``no_data`` (no landing)
+GearStatus = Literal["ok", "coming_due", "exceeded", "no_data"]
 
 
 #: the state row's streaming residue and damage arrays (large JSON) are never needed to answer a read
@@ -44,8 +52,10 @@ def model_version() -> str:
     return current_versions().model_version
 
 
-def fatigue_of(state: ComponentFatigueState | None, result: FatigueResult | None) -> Fatigue:
-    """The API view of a state row and its assessment (all null before the first landing)."""
+def fatigue_of(
+    state: ComponentFatigueState | None, result: FatigueResult | None, coverage: dict[str, Any] | None
+) -> Fatigue:
+    """The API view of a state row, its assessment and coverage (all null before the first landing)."""
     counted = result if state is not None and result is not None and result.flight_cycles > 0 else None
     return Fatigue(
         fatigue_index=counted.fatigue_index if counted is not None else None,
@@ -62,27 +72,16 @@ def fatigue_of(state: ComponentFatigueState | None, result: FatigueResult | None
         certified_life_remaining=state.certified_life_remaining if state is not None else None,
         remaining_cycles=state.remaining_cycles if state is not None else None,
         governing_limit=state.governing_limit if state is not None else None,
-        coverage=result.coverage if result is not None else None,
+        coverage=coverage,
         provenance=result.provenance if result is not None else None,
         computed_at=result.computed_at if result is not None else None,
     )
 
 
-def _state_and_result(session: Session, component_id: int) -> tuple[ComponentFatigueState | None, FatigueResult | None]:
-    row = session.execute(
-        select(ComponentFatigueState, FatigueResult)
-        .outerjoin(FatigueResult, FatigueResult.id == ComponentFatigueState.result_id)
-        .where(
-            ComponentFatigueState.component_id == component_id, ComponentFatigueState.model_version == model_version()
-        )
-        .options(*WITHOUT_STREAMING_STATE)
-    ).one_or_none()
-    return (row[0], row[1]) if row is not None else (None, None)
-
-
-def fitted_positions(operator_id: int) -> Select[Any]:
+def fitted_positions(operator_id: int, positions: Select[int] | None = None) -> Select[int, int]:
     """(gear_position_id, component_id) of the component fitted at each of the operator's positions now
-    (the latest effective entry there is an installation; at a swap instant the incoming one)."""
+    (the latest effective entry there is an installation; at a swap instant the incoming one), or at the
+    ``positions`` (a select of gear position ids) only."""
     superseded = select(LogCardEntry.supersedes_id).where(LogCardEntry.supersedes_id.is_not(None))
     installs_first = case((LogCardEntry.event == LogCardEvent.INSTALL, 0), else_=1)
     ranked = (
@@ -101,6 +100,7 @@ def fitted_positions(operator_id: int) -> Select[Any]:
             LogCardEntry.aircraft_id.in_(select(Aircraft.id).where(Aircraft.operator_id == operator_id)),
             LogCardEntry.id.not_in(superseded),
             LogCardEntry.performed_at <= utcnow(),
+            LogCardEntry.gear_position_id.in_(positions) if positions is not None else true(),
         )
         .subquery()
     )
@@ -113,84 +113,204 @@ def fitted_positions(operator_id: int) -> Select[Any]:
 IMPUTATION_SAMPLE = 5000
 
 
-def imputed_coverage(session: Session, component: Component, fatigue: Fatigue) -> dict[str, Any] | None:
-    """Coverage with the landings the log card counts but no flight file covers, charged a conservative
-    damage each (the configured percentile of the part number's observed per-landing damage over its
-    latest :data:`IMPUTATION_SAMPLE` landings)."""
-    if fatigue.coverage is None:
-        return None
-    card = get_log_card(session, component.operator_id, component.id)
-    before_monitoring = component.cycles_since_new_at_induction
-    log_card_cycles = card.cycles_since_new - before_monitoring
-    counted = select(func.count()).where(
-        DamageContribution.component_id == component.id, DamageContribution.model_version == model_version()
-    )
-    if card.cycles_as_of is not None:
-        counted = counted.where(DamageContribution.touchdown_at <= card.cycles_as_of)
-    missing = max(0, log_card_cycles - (session.scalar(counted) or 0))
-    unobserved = missing + before_monitoring  # every cycle of the component's life without flight data
-    increments = (
-        []
-        if unobserved == 0
-        else session.scalars(
-            select(DamageContribution.damage_increment)
-            .join(Component, Component.id == DamageContribution.component_id)
-            .where(
-                Component.operator_id == component.operator_id,
-                Component.part_number == component.part_number,
-                DamageContribution.model_version == model_version(),
+def refresh_read_summaries(session: Session, component_ids: Iterable[int], model_version: str) -> None:
+    """At damage commit (:func:`app.processing.service.sync`, after the components are synced and locked):
+    the components' hard-landing counts, log-card cycles and landings without flight data, and the imputed
+    damage rate of their part numbers, so reads scan no damage rows.
+
+    The rates are refreshed in (operator, part number) order, each under its row lock, after every component
+    lock: concurrent commits of one part number serialise here and the last one sees all their landings.
+    """
+    ids = sorted(set(component_ids))
+    states = session.scalars(
+        select(ComponentFatigueState)
+        .where(ComponentFatigueState.component_id.in_(ids), ComponentFatigueState.model_version == model_version)
+        .options(*WITHOUT_STREAMING_STATE)
+    ).all()
+    for state in states:
+        component = session.get_one(Component, state.component_id)
+        card = get_log_card(session, component.operator_id, component.id)
+        counted = _contributions(component.id, model_version)
+        if card.cycles_as_of is not None:
+            counted = counted.where(DamageContribution.touchdown_at <= card.cycles_as_of)
+        state.log_card_cycles = card.cycles_since_new - component.cycles_since_new_at_induction
+        state.landings_without_data = max(0, state.log_card_cycles - (session.scalar(counted) or 0))
+        state.hard_landings = (
+            session.scalar(
+                _contributions(component.id, model_version)
+                .join(ObservedLanding, ObservedLanding.id == DamageContribution.landing_id)
+                .where(ObservedLanding.hard_landing.is_(True))
             )
-            .order_by(DamageContribution.id.desc())
-            .limit(IMPUTATION_SAMPLE)
-        ).all()
+            or 0
+        )
+    parts = session.execute(
+        select(Component.operator_id, Component.part_number).where(Component.id.in_(ids)).distinct()
+    ).all()
+    for operator_id, part_number in sorted(parts):
+        _refresh_imputed_damage_rate(session, operator_id, part_number, model_version)
+    session.flush()
+
+
+def _contributions(component_id: int, model_version: str) -> Select[int]:
+    """Count of a component's damage rows under ``model_version``."""
+    return select(func.count(DamageContribution.id)).where(
+        DamageContribution.component_id == component_id, DamageContribution.model_version == model_version
     )
-    percentile = get_settings().imputed_damage_percentile
-    per_landing = float(np.percentile(np.maximum(increments, 0.0), percentile)) if increments else None
-    imputed = unobserved * per_landing if per_landing is not None else None
-    whole_life = None if imputed is None or fatigue.d_lg is None else fatigue.d_lg + imputed
+
+
+def _refresh_imputed_damage_rate(session: Session, operator_id: int, part_number: str, model_version: str) -> None:
+    """The configured percentile of the part number's observed per-landing damage over its latest
+    :data:`IMPUTATION_SAMPLE` landings, stored under the rate row's lock."""
+    key = (
+        ImputedDamageRate.operator_id == operator_id,
+        ImputedDamageRate.part_number == part_number,
+        ImputedDamageRate.model_version == model_version,
+    )
+    dialect_insert = postgresql.insert if session.get_bind().dialect.name == "postgresql" else sqlite.insert
+    session.execute(
+        dialect_insert(ImputedDamageRate)
+        .values(
+            operator_id=operator_id,
+            part_number=part_number,
+            model_version=model_version,
+            percentile=0.0,
+            landings=0,
+            updated_at=utcnow(),
+        )
+        .on_conflict_do_nothing(index_elements=["operator_id", "part_number", "model_version"])
+    )
+    rate = session.scalars(select(ImputedDamageRate).where(*key).with_for_update()).one()
+    increments = session.scalars(
+        select(DamageContribution.damage_increment)
+        .join(Component, Component.id == DamageContribution.component_id)
+        .where(
+            Component.operator_id == operator_id,
+            Component.part_number == part_number,
+            DamageContribution.model_version == model_version,
+        )
+        .order_by(DamageContribution.id.desc())
+        .limit(IMPUTATION_SAMPLE)
+    ).all()
+    rate.percentile = get_settings().imputed_damage_percentile
+    rate.landings = len(increments)
+    rate.damage_per_landing = float(np.percentile(np.maximum(increments, 0.0), rate.percentile)) if increments else None
+
+
+def _positive(value: ColumnElement[Any]) -> ColumnElement[Any]:
+    """``max(0, value)`` in SQL (null stays null)."""
+    return case((value < 0, 0), else_=value)
+
+
+#: cycles of the component's life without flight data: the log card's landings no file covers and every
+#: cycle before monitoring began
+UNOBSERVED = ComponentFatigueState.landings_without_data + Component.cycles_since_new_at_induction
+#: the damage imputed to them (0 when there are none; null when the part number has no observed landing yet)
+IMPUTED_DAMAGE = case((UNOBSERVED == 0, 0.0), else_=UNOBSERVED * ImputedDamageRate.damage_per_landing)
+#: D over the whole life: observed plus imputed (null before the first landing counted)
+WHOLE_LIFE_DAMAGE = case((FatigueResult.flight_cycles > 0, FatigueResult.d_lg + IMPUTED_DAMAGE), else_=None)
+FATIGUE_INDEX_WITH_IMPUTED = (FatigueResult.scatter_factor * WHOLE_LIFE_DAMAGE).label("fatigue_index_with_imputed")
+#: eq. 8, ``(1 - SF D) / (SF d) * n_FC / D``, over the whole life's damage and flight cycles; 0 once FI >= 1.
+#: SQL, so the fleet can be sorted by it.
+REMAINING_FLIGHT_CYCLES_WITH_IMPUTED = case(
+    (
+        and_(WHOLE_LIFE_DAMAGE > 0, FatigueResult.damage_rate != 0),
+        _positive(
+            (1.0 - FatigueResult.scatter_factor * WHOLE_LIFE_DAMAGE)
+            / (FatigueResult.scatter_factor * FatigueResult.damage_rate)
+            * (FatigueResult.flight_cycles + UNOBSERVED)
+            / WHOLE_LIFE_DAMAGE
+        ),
+    ),
+    else_=None,
+).label("remaining_flight_cycles_with_imputed")
+
+
+def imputed_coverage(
+    coverage: dict[str, Any] | None,
+    component: Component,
+    state: ComponentFatigueState,
+    rate: ImputedDamageRate | None,
+    with_imputed: tuple[float | None, float | None],
+) -> dict[str, Any] | None:
+    """Coverage with the cycles the log card counts but no flight file covers (and those before monitoring),
+    charged a conservative damage each (the part number's rate); ``with_imputed`` is the row's
+    (:data:`FATIGUE_INDEX_WITH_IMPUTED`, :data:`REMAINING_FLIGHT_CYCLES_WITH_IMPUTED`)."""
+    if coverage is None:
+        return None
+    unobserved = state.landings_without_data + component.cycles_since_new_at_induction
+    per_landing = rate.damage_per_landing if rate is not None else None
+    imputed = 0.0 if unobserved == 0 else None if per_landing is None else unobserved * per_landing
     return {
-        **fatigue.coverage,
-        "log_card_cycles": log_card_cycles,
-        "landings_without_data": missing,
-        "cycles_before_monitoring": before_monitoring,
+        **coverage,
+        "log_card_cycles": state.log_card_cycles,
+        "landings_without_data": state.landings_without_data,
+        "cycles_before_monitoring": component.cycles_since_new_at_induction,
         "imputed_damage_per_landing": per_landing,
         "imputed_damage": imputed,
-        "imputation": f"P{percentile:g} of {len(increments)} observed landings of P/N {component.part_number}"
-        if unobserved
+        "imputation": f"P{rate.percentile:g} of {rate.landings} observed landings of P/N {component.part_number}"
+        if unobserved and rate is not None
         else None,
-        "fatigue_index_with_imputed": None
-        if whole_life is None or fatigue.scatter_factor is None
-        else fatigue.scatter_factor * whole_life,
-        "remaining_flight_cycles_with_imputed": _remaining_flight_cycles(
-            whole_life, fatigue, fatigue.flight_cycles + unobserved
-        ),
+        "fatigue_index_with_imputed": with_imputed[0],
+        "remaining_flight_cycles_with_imputed": with_imputed[1],
     }
 
 
-def _remaining_flight_cycles(damage: float | None, fatigue: Fatigue, flight_cycles: int) -> float | None:
-    """Eq. 8, ``(1 - SF D) / (SF d) * n_FC / D``, for a damage ``D`` over ``flight_cycles``; 0 once FI >= 1."""
-    if damage is None or not damage > 0 or fatigue.scatter_factor is None or not fatigue.damage_rate:
-        return None
-    sf, rate = fatigue.scatter_factor, fatigue.damage_rate
-    return max(0.0, (1.0 - sf * damage) / (sf * rate) * flight_cycles / damage)
+def with_fatigue(stmt: Select[*tuple[Any, ...]]) -> Select[*tuple[Any, ...]]:
+    """``stmt`` (joining :class:`Component`) outer-joined to the component's state, assessment and part-number
+    rate under the model version in force, and the imputed figures: the columns :func:`fatigue_of_row` reads."""
+    version = model_version()
+    return (
+        stmt.add_columns(
+            ComponentFatigueState,
+            FatigueResult,
+            ImputedDamageRate,
+            FATIGUE_INDEX_WITH_IMPUTED,
+            REMAINING_FLIGHT_CYCLES_WITH_IMPUTED,
+        )
+        .outerjoin(
+            ComponentFatigueState,
+            and_(ComponentFatigueState.component_id == Component.id, ComponentFatigueState.model_version == version),
+        )
+        .outerjoin(FatigueResult, FatigueResult.id == ComponentFatigueState.result_id)
+        .outerjoin(
+            ImputedDamageRate,
+            and_(
+                ImputedDamageRate.operator_id == Component.operator_id,
+                ImputedDamageRate.part_number == Component.part_number,
+                ImputedDamageRate.model_version == version,
+            ),
+        )
+        .options(*WITHOUT_STREAMING_STATE)
+    )
 
 
-def with_imputation(session: Session, component: Component, fatigue: Fatigue) -> Fatigue:
-    """``fatigue`` with :func:`imputed_coverage`."""
-    return fatigue.model_copy(update={"coverage": imputed_coverage(session, component, fatigue)})
+def fatigue_of_row(component: Component, row: Any) -> Fatigue:
+    """The fatigue of ``component`` from the last five columns of a :func:`with_fatigue` row."""
+    state, result, rate, *with_imputed = row[-5:]
+    coverage = (
+        None
+        if state is None or result is None
+        else imputed_coverage(result.coverage, component, state, rate, tuple(with_imputed))
+    )
+    return fatigue_of(state, result, coverage)
 
 
 def component_fatigue(session: Session, operator_id: int, component_id: int) -> ComponentFatigue:
     """One of the operator's components with its fatigue (404 otherwise)."""
-    component = get_component(session, operator_id, component_id)
-    fitted = fitted_positions(operator_id).subquery()
+    row = session.execute(
+        with_fatigue(select(Component).where(Component.id == component_id, Component.operator_id == operator_id))
+    ).one_or_none()
+    if row is None:
+        raise not_found("component", component_id)
+    component = row[0]
+    ever_fitted = select(LogCardEntry.gear_position_id).where(LogCardEntry.component_id == component.id)
+    fitted = fitted_positions(operator_id, ever_fitted).subquery()
     where = session.execute(
         select(Aircraft.id, Aircraft.registration, GearPosition.position)
         .join(GearPosition, GearPosition.aircraft_id == Aircraft.id)
         .join(fitted, fitted.c.gear_position_id == GearPosition.id)
         .where(fitted.c.component_id == component.id)
     ).one_or_none()
-    state, result = _state_and_result(session, component.id)
     return ComponentFatigue(
         component_id=component.id,
         part_number=component.part_number,
@@ -199,8 +319,29 @@ def component_fatigue(session: Session, operator_id: int, component_id: int) -> 
         installed=None
         if where is None
         else Installation(aircraft_id=where[0], registration=where[1], position=where[2]),
-        fatigue=with_imputation(session, component, fatigue_of(state, result)),
+        fatigue=fatigue_of_row(component, row),
     )
+
+
+def status_condition(
+    status: GearStatus, coming_due_fatigue_index: float, coming_due_cycles: float
+) -> ColumnElement[bool]:
+    """SQL: a :func:`gear_query` row has ``status`` (the dashboard's rule, see :data:`GearStatus`)."""
+    fatigue_index = FatigueResult.fatigue_index
+    remaining = func.coalesce(ComponentFatigueState.remaining_cycles, FatigueResult.remaining_flight_cycles)
+    counted = and_(Component.id.is_not(None), FatigueResult.flight_cycles > 0)
+    exceeded = or_(
+        fatigue_index >= 1,
+        ComponentFatigueState.certified_life_remaining <= 0,
+        and_(remaining.is_not(None), remaining == 0),
+    )
+    due = or_(fatigue_index >= coming_due_fatigue_index, and_(remaining.is_not(None), remaining <= coming_due_cycles))
+    return {
+        "no_data": ~func.coalesce(counted, False),
+        "exceeded": and_(counted, exceeded),
+        "coming_due": and_(counted, ~exceeded, due),
+        "ok": and_(counted, ~exceeded, ~due),
+    }[status]
 
 
 def gear_query(
@@ -212,38 +353,23 @@ def gear_query(
     position: str | None = None,
     governing_limit: str | None = None,
     min_fatigue_index: float | None = None,
+    status: ColumnElement[bool] | None = None,
     sort: SortKey = "fatigue_index",
     descending: bool = True,
-) -> Select[Any]:
-    """Every gear position of the operator's aircraft with the component fitted now, its state and result."""
-    fitted = fitted_positions(operator_id).subquery()
-    hard_landings = (
-        select(func.count())
-        .select_from(DamageContribution)
-        .join(ObservedLanding, ObservedLanding.id == DamageContribution.landing_id)
-        .where(
-            DamageContribution.component_id == Component.id,
-            DamageContribution.model_version == model_version(),
-            ObservedLanding.hard_landing.is_(True),
-        )
-        .correlate(Component)
-        .scalar_subquery()
+) -> Select[*tuple[Any, ...]]:
+    """Every gear position of the operator's aircraft with the component fitted now and its fatigue
+    (:func:`with_fatigue`), filtered (``status``: a :func:`status_condition`) and sorted, nulls last."""
+    aircraft = select(Aircraft.id).where(Aircraft.operator_id == operator_id)
+    positions = select(GearPosition.id).where(
+        GearPosition.aircraft_id.in_(where_equal(aircraft, (Aircraft.id, aircraft_id)))
     )
-    stmt = (
-        select(GearPosition, Aircraft, Component, ComponentFatigueState, FatigueResult, hard_landings)
+    fitted = fitted_positions(operator_id, positions if aircraft_id is not None else None).subquery()
+    stmt = with_fatigue(
+        select(GearPosition, Aircraft, Component)
         .join(Aircraft, GearPosition.aircraft_id == Aircraft.id)
         .outerjoin(fitted, fitted.c.gear_position_id == GearPosition.id)
         .outerjoin(Component, Component.id == fitted.c.component_id)
-        .outerjoin(
-            ComponentFatigueState,
-            and_(
-                ComponentFatigueState.component_id == Component.id,
-                ComponentFatigueState.model_version == model_version(),
-            ),
-        )
-        .outerjoin(FatigueResult, FatigueResult.id == ComponentFatigueState.result_id)
         .where(Aircraft.operator_id == operator_id)
-        .options(*WITHOUT_STREAMING_STATE)
     )
     stmt = where_equal(
         stmt,
@@ -255,10 +381,14 @@ def gear_query(
     )
     if min_fatigue_index is not None:
         stmt = stmt.where(FatigueResult.fatigue_index >= min_fatigue_index)
+    if status is not None:
+        stmt = stmt.where(status)
     column = {
         "fatigue_index": FatigueResult.fatigue_index,
+        "fatigue_index_with_imputed": FATIGUE_INDEX_WITH_IMPUTED,
         "remaining_cycles": ComponentFatigueState.remaining_cycles,
         "remaining_flight_cycles": FatigueResult.remaining_flight_cycles,
+        "remaining_flight_cycles_with_imputed": REMAINING_FLIGHT_CYCLES_WITH_IMPUTED,
         "certified_life_remaining": ComponentFatigueState.certified_life_remaining,
         "flight_cycles": FatigueResult.flight_cycles,
         "registration": Aircraft.registration,
@@ -269,7 +399,7 @@ def gear_query(
 
 def gear_of(row: Any) -> GearFatigue:
     """The API view of a :func:`gear_query` row."""
-    position, aircraft, component, state, result, hard_landings = row
+    position, aircraft, component, state = row[:4]
     return GearFatigue(
         aircraft_id=aircraft.id,
         registration=aircraft.registration,
@@ -279,19 +409,17 @@ def gear_of(row: Any) -> GearFatigue:
         part_number=component.part_number if component is not None else None,
         serial_number=component.serial_number if component is not None else None,
         life_limit_cycles=component.life_limit_cycles if component is not None else None,
-        fatigue=fatigue_of(state, result) if component is not None else None,
-        hard_landings=hard_landings or 0,
+        fatigue=fatigue_of_row(component, row) if component is not None else None,
+        hard_landings=state.hard_landings if state is not None else 0,
     )
 
 
 def gear_fatigue(session: Session, operator_id: int, aircraft_id: int, position: str) -> GearFatigue:
     """One gear position of one of the operator's aircraft (404 for an unknown aircraft)."""
-    get_aircraft(session, operator_id, aircraft_id)
-    row = session.execute(gear_query(operator_id, aircraft_id=aircraft_id, position=position)).one()
-    gear = gear_of(row)
-    if gear.fatigue is None:
-        return gear
-    return gear.model_copy(update={"fatigue": with_imputation(session, row[2], gear.fatigue)})
+    row = session.execute(gear_query(operator_id, aircraft_id=aircraft_id, position=position)).one_or_none()
+    if row is None:
+        raise not_found("aircraft", aircraft_id)
+    return gear_of(row)
 
 
 def history_query(session: Session, operator_id: int, component_id: int) -> Select[DamageContribution, int, bool]:

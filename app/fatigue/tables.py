@@ -26,7 +26,11 @@ class ComponentFatigueState(Base):
     log-card reading changes them without changing the damage): ``cycles_since_new`` (log card
     plus landings processed since its latest reading), ``certified_life_remaining`` (life limit
     minus CSN), ``remaining_cycles`` the lesser of it and the fatigue remaining flight cycles,
-    ``governing_limit`` which one that is (``fatigue`` or ``certified_life``).
+    ``governing_limit`` which one that is (``fatigue`` or ``certified_life``). What reads need
+    besides, kept at every damage commit (:func:`app.fatigue.service.refresh_read_summaries`) so a
+    read scans no damage rows: ``hard_landings`` (counted landings flagged hard), ``log_card_cycles``
+    (cycles the log card counts since induction) and ``landings_without_data`` (of those, the ones no
+    flight file covers).
     """
 
     __tablename__ = "component_fatigue_states"
@@ -47,6 +51,9 @@ class ComponentFatigueState(Base):
     certified_life_remaining: Mapped[int] = mapped_column(default=0)
     remaining_cycles: Mapped[float | None]
     governing_limit: Mapped[str | None] = mapped_column(String(16))
+    hard_landings: Mapped[int] = mapped_column(default=0, server_default="0")
+    log_card_cycles: Mapped[int] = mapped_column(default=0, server_default="0")
+    landings_without_data: Mapped[int] = mapped_column(default=0, server_default="0")
     updated_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow, onupdate=utcnow)
 
 
@@ -114,3 +121,22 @@ class FatigueResult(Base):
     governing_plane_deg: Mapped[float | None]
     coverage: Mapped[dict[str, Any]] = mapped_column(JSON)
     provenance: Mapped[dict[str, Any]] = mapped_column(JSON)
+
+
+class ImputedDamageRate(Base):
+    """The damage charged to each flight cycle without flight data of a part number, per operator and model
+    version: the ``percentile`` of the observed per-landing damage over its latest ``landings`` counted
+    (null before the first). Refreshed whenever damage of a component of that part number is committed.
+    """
+
+    __tablename__ = "imputed_damage_rates"
+    __table_args__ = (UniqueConstraint("operator_id", "part_number", "model_version"),)
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    operator_id: Mapped[int] = mapped_column(ForeignKey("operators.id", ondelete="CASCADE"))
+    part_number: Mapped[str] = mapped_column(String(64))
+    model_version: Mapped[str] = mapped_column(String(128))
+    percentile: Mapped[float]
+    landings: Mapped[int]
+    damage_per_landing: Mapped[float | None]
+    updated_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow, onupdate=utcnow)

@@ -77,7 +77,7 @@ async def upload_flight(
     length = request.headers.get("content-length", "")
     declared = max(0, int(length) - MULTIPART_OVERHEAD_BYTES) if length.isdigit() else 0  # the file at least
     await run_in_threadpool(run_in_session, _before_upload, principal.operator_id, aircraft_id, declared, settings)
-    with upload_slot(settings.broker_url, principal.key_prefix, settings.max_concurrent_uploads_per_key):
+    async with upload_slot(settings.broker_url, principal.key_prefix, settings.max_concurrent_uploads_per_key):
         staged = await stage_upload(
             request.stream(),
             request.headers.get("content-type"),

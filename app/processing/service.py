@@ -22,6 +22,7 @@ from sqlalchemy.orm import Session, defer, sessionmaker
 
 from app.config import get_settings
 from app.db import rows_matched, utcnow
+from app.fatigue.service import refresh_read_summaries
 from app.fatigue.tables import DamageContribution
 from app.fleet.service import installation_in_force
 from app.fleet.tables import Component, GearPosition, LogCardEntry
@@ -59,9 +60,9 @@ MAIN_GEARS = ("MLG-L", "MLG-R")
 
 
 def sync(session: Session, component_ids: set[int], versions: Versions) -> list[SyncOutcome]:
-    """:func:`sync_component` for each component, in id order (the lock order)."""
+    """:func:`sync_component` for each component, in id order (the lock order), then the read summaries."""
     settings = get_settings()
-    return [
+    outcomes = [
         sync_component(
             session,
             component_id,
@@ -72,6 +73,8 @@ def sync(session: Session, component_ids: set[int], versions: Versions) -> list[
         )
         for component_id in sorted(component_ids)
     ]
+    refresh_read_summaries(session, component_ids, versions.model_version)
+    return outcomes
 
 
 # ---------------------------------------------------------------- process_flight

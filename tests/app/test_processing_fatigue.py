@@ -15,6 +15,7 @@ import pytest
 from sqlalchemy import func, select
 from sqlalchemy.exc import IntegrityError
 
+from app.fatigue.service import refresh_read_summaries
 from app.fatigue.tables import ComponentFatigueState, DamageContribution, FatigueResult
 from app.fleet.tables import Aircraft, Component, GearPosition, LogCardEntry
 from app.flights.tables import Flight, FlightFile
@@ -47,11 +48,11 @@ def touchdown_loads(seed: int) -> np.ndarray:
 class Fleet:
     """One aircraft, components and stored landings, written straight to the database."""
 
-    def __init__(self, session, operator_id: int, storage_dir) -> None:  # type: ignore[no-untyped-def]
+    def __init__(self, session, operator_id: int, storage_dir, registration: str = "D-AGLA") -> None:  # type: ignore[no-untyped-def]
         self.session, self.operator_id, self.storage_dir = session, operator_id, storage_dir
         self.aircraft = Aircraft(
             operator_id=operator_id,
-            registration="D-AGLA",
+            registration=registration,
             msn="1",
             aircraft_type="A320",
             gear_positions=[GearPosition(position=p) for p in ("NLG", "MLG-L", "MLG-R")],
@@ -61,12 +62,14 @@ class Fleet:
         self.positions = {p.position: p for p in self.aircraft.gear_positions}
         self.loads: dict[int, np.ndarray] = {}  # landing id -> MLG-L loads
 
-    def component(self, serial: str, cycles_since_new_at_induction: int = 0) -> Component:
+    def component(
+        self, serial: str, cycles_since_new_at_induction: int = 0, life_limit_cycles: int = 60000
+    ) -> Component:
         component = Component(
             operator_id=self.operator_id,
             part_number="201-MLG",
             serial_number=serial,
-            life_limit_cycles=60000,
+            life_limit_cycles=life_limit_cycles,
             cycles_since_new_at_induction=cycles_since_new_at_induction,
         )
         self.session.add(component)
@@ -150,9 +153,12 @@ class Fleet:
         return landing
 
     def sync(self, component: Component):  # type: ignore[no-untyped-def]
+        """Sync and commit as :func:`app.processing.service.sync` does, at this test's checkpoint step."""
+        versions = current_versions()
         outcome = sync_component(
-            self.session, component.id, current_versions(), self.storage_dir, 3.0, 50, checkpoint_every=CHECKPOINT_EVERY
+            self.session, component.id, versions, self.storage_dir, 3.0, 50, checkpoint_every=CHECKPOINT_EVERY
         )
+        refresh_read_summaries(self.session, [component.id], versions.model_version)
         self.session.commit()
         return outcome
 

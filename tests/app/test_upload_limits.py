@@ -43,6 +43,8 @@ def test_a_key_over_its_rate_limit_gets_429(client, tenant, other_tenant, reconf
 
 
 def test_concurrent_uploads_per_key_are_capped(client, tenant, aircraft_id, settings, reconfigure, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    from anyio.from_thread import start_blocking_portal
+
     from app.auth.service import authenticate
     from app.db import get_sessionmaker
     from app.throttle import upload_slot
@@ -50,7 +52,10 @@ def test_concurrent_uploads_per_key_are_capped(client, tenant, aircraft_id, sett
     settings = reconfigure(max_concurrent_uploads_per_key=1)
     with get_sessionmaker()() as session:
         key_prefix = authenticate(session, tenant.key).key_prefix
-    with upload_slot(settings.broker_url, key_prefix, 1):  # another upload of this key is streaming
+    with (
+        start_blocking_portal() as portal,
+        portal.wrap_async_context_manager(upload_slot(settings.broker_url, key_prefix, 1)),  # another upload streams
+    ):
         refused = send(client, tenant, aircraft_id, qar_file(tmp_path))
         assert refused.status_code == 429 and refused.json()["max_concurrent_uploads"] == 1
     assert send(client, tenant, aircraft_id, qar_file(tmp_path)).status_code == 202  # the slot was released

@@ -1,0 +1,87 @@
+"""The fleet summary (``GET /v1/fleet/gears``): sorted by the figures including imputed damage, filtered by
+status, and the read summaries the pipeline keeps at damage commit."""
+
+from __future__ import annotations
+
+from datetime import timedelta
+
+import numpy as np
+import pytest
+
+from app.fatigue.service import IMPUTATION_SAMPLE
+from tests.app.test_processing_fatigue import T0, Fleet
+
+
+@pytest.fixture
+def two_gears(client, tenant, settings, db_session):  # type: ignore[no-untyped-def]
+    """D-AGLA's MLG-L strut, new when monitoring began, and D-AGLB's, inducted at 5,000 cycles (one cycle
+    short of its life limit after three landings), three observed landings each; the other positions empty."""
+    gears = {}
+    for n, (registration, inducted, limit) in enumerate((("D-AGLA", 0, 60000), ("D-AGLB", 5000, 5002))):
+        fleet = Fleet(db_session, tenant.operator_id, settings.resolved_storage_dir, registration)
+        gear = fleet.component(f"S{n}", cycles_since_new_at_induction=inducted, life_limit_cycles=limit)
+        fleet.entry(gear, "install", T0 - timedelta(days=1), 0)
+        for i in range(3):
+            fleet.landing(10 * n + i)
+        fleet.sync(gear)
+        gears[registration] = gear.id
+    return gears
+
+
+def fleet_page(client, tenant, **params):  # type: ignore[no-untyped-def]
+    return client.get("/v1/fleet/gears", params=params, headers=tenant.headers).raise_for_status().json()
+
+
+def test_the_fleet_sorts_by_the_fatigue_including_imputed_damage(client, tenant, two_gears) -> None:  # type: ignore[no-untyped-def]
+    items = fleet_page(client, tenant, sort="fatigue_index_with_imputed")["items"]
+    fitted = [g for g in items if g["component_id"] is not None]
+    assert [g["component_id"] for g in items[:2]] == [two_gears["D-AGLB"], two_gears["D-AGLA"]]  # empty ones last
+    assert all(g["component_id"] is None for g in items[2:]) and len(items) == 6
+    new, used = fitted[1]["fatigue"], fitted[0]["fatigue"]
+    assert new["coverage"]["imputed_damage"] == 0.0  # every cycle observed: nothing imputed, FI unchanged
+    assert new["coverage"]["fatigue_index_with_imputed"] == pytest.approx(new["fatigue_index"], rel=1e-12)
+    assert used["coverage"]["cycles_before_monitoring"] == 5000
+    assert used["coverage"]["fatigue_index_with_imputed"] > used["fatigue_index"]
+    ascending = fleet_page(client, tenant, sort="fatigue_index_with_imputed", order="asc")["items"]
+    assert [g["component_id"] for g in ascending[:2]] == [two_gears["D-AGLA"], two_gears["D-AGLB"]]
+    by_remaining = fleet_page(client, tenant, sort="remaining_flight_cycles_with_imputed", order="asc")["items"]
+    assert [g["component_id"] for g in by_remaining[:2]] == [two_gears["D-AGLB"], two_gears["D-AGLA"]]
+    remaining = [g["fatigue"]["coverage"]["remaining_flight_cycles_with_imputed"] for g in by_remaining[:2]]
+    assert remaining == sorted(remaining)
+
+
+def test_the_fleet_is_filtered_by_status(client, tenant, two_gears) -> None:  # type: ignore[no-untyped-def]
+    def ids(**params):  # type: ignore[no-untyped-def]
+        page = fleet_page(client, tenant, coming_due_remaining_cycles=0, **params)
+        return [g["component_id"] for g in page["items"]], page["total"]
+
+    new = fleet_page(client, tenant, registration="D-AGLA", position="MLG-L")["items"][0]["fatigue"]
+    assert ids(status="exceeded") == ([two_gears["D-AGLB"]], 1)  # 5,003 cycles since new of 5,002
+    assert ids(status="no_data") == ([None] * 4, 4)
+    assert ids(status="ok", coming_due_fatigue_index=min(1.0, 2 * new["fatigue_index"])) == ([two_gears["D-AGLA"]], 1)
+    assert ids(status="coming_due", coming_due_fatigue_index=new["fatigue_index"] / 2) == ([two_gears["D-AGLA"]], 1)
+    assert ids(status="coming_due", coming_due_fatigue_index=min(1.0, 2 * new["fatigue_index"]))[1] == 0
+    near_end = fleet_page(client, tenant, status="coming_due", coming_due_remaining_cycles=10**9)
+    assert [g["component_id"] for g in near_end["items"]] == [two_gears["D-AGLA"]]  # by remaining cycles
+    refused = client.get("/v1/fleet/gears", params={"status": "due"}, headers=tenant.headers)
+    assert refused.status_code == 422
+
+
+def test_the_imputed_rate_is_the_percentile_of_the_part_numbers_landings(client, tenant, two_gears) -> None:  # type: ignore[no-untyped-def]
+    increments = []
+    for component_id in two_gears.values():
+        history = client.get(f"/v1/components/{component_id}/fatigue/history", headers=tenant.headers).json()
+        increments += [p["damage_increment"] for p in history["items"]]
+    assert len(increments) == 6 < IMPUTATION_SAMPLE
+    for component_id in two_gears.values():
+        coverage = client.get(f"/v1/components/{component_id}/fatigue", headers=tenant.headers).json()["fatigue"][
+            "coverage"
+        ]
+        assert coverage["imputed_damage_per_landing"] == pytest.approx(np.percentile(increments, 95), rel=1e-12)
+    gear = client.get(f"/v1/aircraft/{_aircraft(client, tenant, 'D-AGLB')}/gears/MLG-L/fatigue", headers=tenant.headers)
+    assert gear.json()["fatigue"]["coverage"]["imputation"] == "P95 of 6 observed landings of P/N 201-MLG"
+
+
+def _aircraft(client, tenant, registration: str) -> int:  # type: ignore[no-untyped-def]
+    page = client.get("/v1/aircraft", params={"registration": registration}, headers=tenant.headers).json()
+    return page["items"][0]["id"]

@@ -36,6 +36,7 @@ from models.fatigue.stress import (
     DEFAULT_PLANE_STEP_DEG,
     LoadCase,
     LoadEvent,
+    channel_stress,
     load_case_stress,
     plane_angles,
     plane_projection,
@@ -156,13 +157,16 @@ class FatigueModel:
         return RainflowState.empty(self.shape[0] * self.shape[1])
 
     def plane_stress_blocks(
-        self, axle_load: np.ndarray, load_events: list[LoadEvent] | None = None
+        self, axle_load: np.ndarray, load_events: list[LoadEvent] | None = None, reuse: bool = False
     ) -> Iterator[np.ndarray]:
         """σ_φ of the (hot spot, plane) channels in blocks of channels, each
         (channels_in_block, n_samples), Pa; channel = hot_spot · n_planes + plane.
 
         ``axle_load`` (n, 6): Fx, Fy, Fz (N), Mx, My, Mz (N·m). Under superposition, samples
         that repeat the previous load row exactly are dropped first (they add no turning point).
+        ``reuse``: every block is one array of this thread, overwritten by the next block (for a
+        consumer done with each block before it takes the next, as :meth:`flight`; spares the page
+        faults of a fresh array per block).
         """
         loads = np.asarray(axle_load, dtype=np.float64)
         if loads.ndim != 2 or loads.shape[1] != 6:
@@ -181,8 +185,16 @@ class FatigueModel:
             if not changed.all():
                 loads = loads[changed]
         loads_t = np.ascontiguousarray(loads.T)
+        if reuse:
+            size = CHANNEL_BLOCK * loads_t.shape[1]
+            block = getattr(self._buffers, "stress", np.empty(0))
+            if block.size < size:
+                block = self._buffers.stress = np.empty(size)
         for c in range(0, self._plane_weights.shape[0], CHANNEL_BLOCK):
-            yield self._plane_weights[c : c + CHANNEL_BLOCK] @ loads_t
+            weights = self._plane_weights[c : c + CHANNEL_BLOCK]
+            shape = (weights.shape[0], loads_t.shape[1])
+            out = block[: shape[0] * shape[1]].reshape(shape) if reuse else np.empty(shape)
+            yield channel_stress(weights, loads_t, out)
 
     def plane_stress(self, axle_load: np.ndarray, load_events: list[LoadEvent] | None = None) -> np.ndarray:
         """σ_φ histories (n_samples, n_hot_spots, n_planes), Pa, of the given loads."""
@@ -232,7 +244,8 @@ class FatigueModel:
         buffers = getattr(self._buffers, "count", None)
         if buffers is None:
             buffers = self._buffers.count = CountBuffers()
-        next_state, closed = advance_blocks(state, self.plane_stress_blocks(axle_load, load_events), buffers)
+        blocks = self.plane_stress_blocks(axle_load, load_events, reuse=True)
+        next_state, closed = advance_blocks(state, blocks, buffers)
         return FlightDamage(next_state, self.cycle_damage(closed), len(closed))
 
     def assess(

@@ -22,6 +22,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 LOAD_COMPONENTS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 STRESS_COMPONENTS = ("sigma_xx", "sigma_yy", "tau_xy")
@@ -60,6 +61,24 @@ def plane_unit_stress(unit_stress: np.ndarray, angles: np.ndarray) -> np.ndarray
     Stress is linear in the loads, so ``σ_φ(t) = plane_unit_stress @ axle_load[t]``.
     """
     return np.einsum("ekj,jp->epk", unit_stress, plane_projection(angles))
+
+
+@njit(cache=True, nogil=True)
+def channel_stress(weights: np.ndarray, loads_t: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """``out = weights @ loads_t``: stress (channels, n), Pa, of channels with stress per unit load
+    ``weights`` (channels, 6) under the six loads ``loads_t`` (6, n), N and N·m; returns ``out``.
+
+    Compiled, one channel at a time: a BLAS product of this shape spreads over threads, which on a
+    loaded machine wait for each other far longer than the product takes.
+    """
+    fx, fy, fz, mx, my, mz = loads_t[0], loads_t[1], loads_t[2], loads_t[3], loads_t[4], loads_t[5]
+    for c in range(weights.shape[0]):
+        w = weights[c]
+        w0, w1, w2, w3, w4, w5 = w[0], w[1], w[2], w[3], w[4], w[5]
+        row = out[c]
+        for t in range(loads_t.shape[1]):
+            row[t] = w0 * fx[t] + w1 * fy[t] + w2 * fz[t] + w3 * mx[t] + w4 * my[t] + w5 * mz[t]
+    return out
 
 
 @dataclass(frozen=True)

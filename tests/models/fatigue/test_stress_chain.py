@@ -295,3 +295,22 @@ def test_noisy_flights_damage_every_channel_as_the_rainflow_package_counts_it():
             amplitude = equivalent_amplitude(cycles[:, 0] / 2, cycles[:, 1], material)
             expected = np.sum(model.sn_curves[e].damage(amplitude, cycles[:, 2]))
             assert assessed[e, p] == pytest.approx(expected, rel=1e-12), (e, p)
+
+
+def test_plane_stress_blocks_are_the_unit_stress_product_reused_or_fresh():
+    model = FatigueModel(narrow_body_main_gear())
+    loads = landing_loads(700, np.random.default_rng(8))
+    expected = model.plane_stress(loads).reshape(loads.shape[0], -1).T
+    direct = np.einsum("epk,tk->ept", plane_unit_stress_of(model), loads).reshape(expected.shape)
+    np.testing.assert_allclose(expected, direct, rtol=1e-13, atol=1e-6)
+    at = 0
+    for block in model.plane_stress_blocks(loads, reuse=True):  # one array, overwritten block by block
+        np.testing.assert_array_equal(block, expected[at : at + block.shape[0]])
+        at += block.shape[0]
+    assert at == expected.shape[0]
+
+
+def plane_unit_stress_of(model: FatigueModel) -> np.ndarray:
+    from models.fatigue.stress import plane_unit_stress
+
+    return plane_unit_stress(model.hot_spots.unit_stress, plane_angles(model.plane_step_deg))

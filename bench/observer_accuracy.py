@@ -81,6 +81,9 @@ CONDITIONS: dict[str, tuple[float, str, bool, dict, dict, dict]] = {
     "IMU position +0.5 m x": (200.0, "none", False, {}, {"imu_dx": 0.5}, {}),
     "sensor biases": (200.0, "none", True, {}, {}, {}),
     "tyre friction -10 % (truth)": (200.0, "none", False, {}, {}, {"friction": 0.9}),
+    # radio-altitude height anchor instead of the spin-up alignment
+    "radio-altitude anchor, 200 Hz": (200.0, "none", False, {"contact_alignment": "radio_altitude"}, {}, {}),
+    "radio-altitude anchor, 50 Hz noise": (50.0, "white", False, {"contact_alignment": "radio_altitude"}, {}, {}),
     # rough runway truth (ISO 8608 class B, ~9 mm RMS): observer on an even runway, with the known profile at the
     # scenario's touchdown distance, and with that distance 5 m off
     "rough runway, observer even": (200.0, "none", False, {}, {}, {"runway": ROUGH}),
@@ -448,8 +451,11 @@ def main() -> None:
     out = ROOT / "bench" / "results"
     out.mkdir(parents=True, exist_ok=True)
     document = {"seed": SEED, "scenarios": count, "summary": summary, "results": results}
-    (out / "observer_accuracy.json").write_text(json.dumps(document, indent=1, default=float))
-    print(f"\nwrote {out / 'observer_accuracy.json'}")
+    path = out / (
+        "observer_accuracy.json" if len(sys.argv) <= 3 else f"observer_accuracy_{sys.argv[3].replace(',', '_')}.json"
+    )
+    path.write_text(json.dumps(document, indent=1, default=float))
+    print(f"\nwrote {path}")
 
 
 if __name__ == "__main__":

@@ -38,6 +38,15 @@ class SquatSwitch:
 
 
 @dataclass(frozen=True)
+class RadioAltimeter:
+    """Antenna ``position`` (3,) m in datum axes; reads 0 with the extended main wheels just touching an even
+    runway at ``zero_pitch`` rad, wings level."""
+
+    position: np.ndarray
+    zero_pitch: float
+
+
+@dataclass(frozen=True)
 class AircraftDefinition:
     """One aircraft type for the observer (see the module docstring); build with :func:`load_aircraft_definition`."""
 
@@ -50,6 +59,7 @@ class AircraftDefinition:
     weight_on_wheels: dict[str, str]  # main gear -> recorder parameter
     wheel_speeds: dict[str, tuple[str, ...]]  # main gear -> recorder parameters
     document: dict[str, Any]  # the JSON with the gear definition embedded (canonical form hashed)
+    radio_altimeter: RadioAltimeter | None = None
 
     def sha256(self) -> str:
         """Hex SHA-256 of the canonical JSON (sorted keys, no whitespace, gear definition embedded)."""
@@ -110,6 +120,15 @@ def aircraft_definition_from_dict(document: dict, base: Path = DATA_DIR) -> Airc
     cg = float(_require(mass, "default_cg_mac", "mass_properties."))
     if not 0.0 <= cg <= 1.0:
         raise ObserverError("aircraft definition: mass_properties.default_cg_mac must be a fraction of MAC in [0, 1]")
+    altimeter = sensors.get("radio_altimeter")
+    radio_altimeter = (
+        None
+        if altimeter is None
+        else RadioAltimeter(
+            _position(_require(altimeter, "antenna_position", "sensors.radio_altimeter."), "antenna_position"),
+            float(np.deg2rad(float(_require(altimeter, "zero_pitch_deg", "sensors.radio_altimeter.")))),
+        )
+    )
     resolved = {**document, "gear_definition": {"embedded": gear_document}}
     return AircraftDefinition(
         name=str(_require(document, "name", "")),
@@ -124,6 +143,7 @@ def aircraft_definition_from_dict(document: dict, base: Path = DATA_DIR) -> Airc
         weight_on_wheels={p: str(wow[p]) for p in MAIN_GEAR_POSITIONS},
         wheel_speeds={p: tuple(str(n) for n in wheels.get(p, ())) for p in MAIN_GEAR_POSITIONS},
         document=resolved,
+        radio_altimeter=radio_altimeter,
     )
 
 

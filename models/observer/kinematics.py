@@ -206,3 +206,45 @@ class RecordedMotion:
         imu = np.array([c[names.GROUNDSPEED].at(t), 0.0, c[names.VERTICAL_SPEED].at(t)])
         omega = self.angular_velocity(np.array([t]))[0]
         return imu - rotation_from_quaternion(quaternion) @ np.cross(omega, self.imu_offset)
+
+
+#: radio-altitude height anchor: recorded heights used up to this long before the estimated contact, s (the
+#: altimeter must not see the strut closing)
+RADIO_ALTITUDE_MARGIN = 0.1
+
+
+def radio_altitude_contact(
+    motion: RecordedMotion,
+    velocity: CgVelocity,
+    altitude: Series,
+    heading_reference: float,
+    antenna: np.ndarray,
+    wheel_centres: np.ndarray,
+    radius: float,
+    zero_height: float,
+    guess: float,
+) -> float | None:
+    """First contact time, s, from the height anchored by the radio altimeter (beyond the paper).
+
+    The CG height is the integral of the fused vertical ``velocity`` plus the constant that best fits the
+    recorded ``altitude`` (antenna height above the runway less ``zero_height``, m) over the approach up to
+    :data:`RADIO_ALTITUDE_MARGIN` before ``guess``; contact is when the lowest main tyre (``wheel_centres`` (k, 3)
+    with the struts extended, m from the CG, body axes; unloaded ``radius`` m) reaches the runway at the
+    recorded attitude. ``antenna`` (3,) m from the CG. None when the altimeter has fewer than 2 samples there.
+    """
+    t = velocity.time
+    window = (altitude.time >= t[0]) & (altitude.time <= guess - RADIO_ALTITUDE_MARGIN)
+    if window.sum() < 2:
+        return None
+    height = cumulative_trapezoid(velocity.velocity[:, 2], t)
+    samples = altitude.time[window]
+    rotation = rotation_from_quaternion(motion.attitude(samples, heading_reference))
+    antenna_cg = (rotation @ antenna)[:, 2]
+    offset = float(np.mean(altitude.values[window] + zero_height - antenna_cg - np.interp(samples, t, height)))
+    rotation = rotation_from_quaternion(motion.attitude(t, heading_reference))
+    clearance = height + offset + np.einsum("nj,kj->nk", rotation[:, 2, :], wheel_centres).min(axis=1) - radius
+    touching = np.flatnonzero((clearance <= 0.0) & (t >= samples[-1]))
+    if touching.size == 0 or touching[0] == 0:
+        return None
+    k = touching[0]
+    return float(t[k - 1] + clearance[k - 1] / (clearance[k - 1] - clearance[k]) * (t[k] - t[k - 1]))

@@ -20,7 +20,7 @@ from models.gear.kinematics import rotation_from_quaternion
 from models.gear.result import MAIN_GEAR_POSITIONS
 from models.observer.channels import MOTION_CHANNELS, FlightChannels, Series, read_channels
 from models.observer.definition import AircraftDefinition
-from models.observer.kinematics import CgVelocity, RecordedMotion
+from models.observer.kinematics import CgVelocity, RecordedMotion, radio_altitude_contact
 from models.observer.landings import LandingCycle, landing_cycles
 from models.observer.result import (
     OBSERVER_VERSION,
@@ -33,6 +33,7 @@ from models.observer.result import (
 )
 from models.observer.simulation import LoadHistory, ObserverModel
 from models.synth.kinematics import GRAVITY_WORLD
+from models.synth.sensors import radio_altimeter_zero_height
 
 #: recorded wheel-speed crossings are searched from this long before the first weight-on-wheels, s
 SPIN_UP_SEARCH = 1.5
@@ -195,6 +196,33 @@ def check_mass_properties(mass: float, cg_mac: float) -> None:
             )
 
 
+def _radio_altitude_contact(
+    channels: FlightChannels,
+    aircraft: AircraftDefinition,
+    model: ObserverModel,
+    motion: RecordedMotion,
+    fused: CgVelocity,
+    guess: float,
+) -> float | None:
+    """Contact time from the radio-altitude height anchor (:func:`models.observer.kinematics.radio_altitude_contact`),
+    None without an altimeter channel or definition."""
+    if aircraft.radio_altimeter is None or names.ALTITUDE_RADIO not in channels:
+        return None
+    antenna = aircraft.radio_altimeter.position
+    zero_height = radio_altimeter_zero_height(aircraft.gear, antenna, aircraft.radio_altimeter.zero_pitch)
+    return radio_altitude_contact(
+        motion,
+        fused,
+        channels[names.ALTITUDE_RADIO],
+        float(channels[names.HEADING].at(guess)),
+        antenna - (aircraft.imu_position - model.imu_offset),
+        model.extended_wheel_centres(),
+        model.main_radius,
+        zero_height,
+        guess,
+    )
+
+
 def _observe_landing(
     channels: FlightChannels,
     aircraft: AircraftDefinition,
@@ -279,6 +307,11 @@ def _observe_landing(
 
     contact = align(event_time - CONTACT_LEAD, 0.0)
     fused = fuse(contact)
+    if options.contact_alignment == "radio_altitude" and fused is not None:
+        anchored = _radio_altitude_contact(channels, aircraft, model, motion, fused, contact)
+        if anchored is not None:
+            alignment, contact = "radio_altitude", anchored
+            fused = fuse(contact)
 
     def simulate(
         lateral_velocity: float, duration: float, trial: bool = False
@@ -299,7 +332,8 @@ def _observe_landing(
     lateral_velocity = 0.0
     if options.lateral_velocity == "side_force":
         lateral_velocity = newton_root(side_force_step, SIDE_FORCE_TOLERANCE, SIDE_FORCE_ITERATIONS)
-        if abs(lateral_velocity) > REALIGN_LATERAL_VELOCITY:  # side slip changes the spin-up (friction circle)
+        if abs(lateral_velocity) > REALIGN_LATERAL_VELOCITY and alignment != "radio_altitude":
+            # side slip changes the spin-up (friction circle)
             contact = align(contact, lateral_velocity)
             fused = fuse(contact)
     history, velocity, free_time = simulate(lateral_velocity, options.landing_duration)

@@ -40,6 +40,10 @@ class ObserverOptions:
       "zero" assumes the CG moves along the heading at contact.
     - ``bounce_gap`` s: weight-on-wheels off for less than this is a bounce of the same landing,
       longer starts a new landing cycle (touch-and-go).
+    - ``contact_alignment``: "spin_up" lays the simulated wheel spin-up over the recorded wheel speeds (paper;
+      the squat switch without wheel speeds); "radio_altitude" anchors the CG height to the recorded radio
+      altitude over the approach (fused kinematics only) and takes contact where the lowest extended tyre
+      meets the runway (beyond the paper; falls back to "spin_up" without an altimeter).
     - ``runway``: ``"even"`` or a known longitudinal profile (``models.gear.Runway.from_spec``: a shipped
       profile name or a CSV path) with ``touchdown_distance``, the estimated distance of the main gears' first
       contact from the threshold, m (not in the standard QAR suite: from GPS or the airport's records); the
@@ -56,6 +60,7 @@ class ObserverOptions:
     bounce_gap: float = 5.0
     kinematics: Literal["fused", "paper"] = "fused"
     lateral_velocity: Literal["side_force", "zero"] = "side_force"
+    contact_alignment: Literal["spin_up", "radio_altitude"] = "spin_up"
     runway: str = "even"
     touchdown_distance: float | None = None
 

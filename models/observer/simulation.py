@@ -196,6 +196,12 @@ class ObserverModel:
         v[3:6] = angular_velocity
         return q, v
 
+    def extended_wheel_centres(self) -> np.ndarray:
+        """Main-wheel centres (k, 3), m from the CG, body axes, struts extended as the free phase starts them."""
+        q, _ = self.initial_state(np.array([0.0, 0.0, 0.0, 1.0]), np.zeros(3), np.zeros(3))
+        pin.forwardKinematics(self.model, self.data, q)
+        return np.array([self.data.oMi[j].translation for j in self.main_wheel_joints]) - q[:3]
+
     def free_phase(
         self,
         q: np.ndarray,

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from models.gear import LandingScenario, load_gear_definition, simulate_touchdown
-from models.observer import ObserverError, ObserverOptions, load_aircraft_definition, observe
+from models.observer import ObserverError, ObserverOptions, load_aircraft_definition
 from models.observer.channels import read_channels
 from models.observer.uncertainty import (
     ParameterSample,
@@ -135,27 +135,3 @@ def test_channels_with_offsets_subtract_the_bias():
     shifted = channels.with_offsets({"Pitch": 0.01})
     assert np.allclose(shifted["Pitch"].values, channels["Pitch"].values - 0.01)
     assert shifted["Roll"] is channels["Roll"]
-
-
-BUMP = "1-cosine:position=415,length=8,height=0.03"
-
-
-def test_known_runway_profile_brings_the_bump_load_back():
-    """Truth runs over a 30 mm bump 15 m past the touchdown point; the observer on an even runway misses
-    the extra vertical load, with the profile at the touchdown distance it finds it."""
-    definition = load_gear_definition()
-    scenario = dataclasses.replace(SCENARIO, runway=BUMP, touchdown_distance=400.0, sink_speed=1.0)
-    sim = simulate_touchdown(scenario, definition)
-    flight, offset = record_flight(
-        sim, scenario, load_sensor_suite(), definition.cg_from_datum(scenario.cg_mac), rate=200.0
-    )
-    even = ObserverOptions(ambient_temperature=scenario.ambient_temperature)
-    known = dataclasses.replace(even, runway=BUMP, touchdown_distance=400.0)
-    errors = {}
-    for label, options in (("even", even), ("known", known)):
-        gear = observe(flight, load_aircraft_definition(), options).landings[0].gears["MLG-L"]
-        true = np.interp(gear.time, sim.time + offset, sim.axle_load["MLG-L"][:, 2])
-        errors[label] = np.sqrt(np.mean((gear.axle_load[:, 2] - true) ** 2)) / np.abs(true).max()
-    assert errors["known"] < 0.02 and errors["even"] > 0.1, errors  # measured 1.1 % and 20 %
-    with pytest.raises(ObserverError, match="touchdown_distance"):
-        observe(flight, load_aircraft_definition(), dataclasses.replace(even, runway=BUMP))

@@ -194,7 +194,7 @@ POINT_CONTACT = {
 }
 
 
-def _gear_object(values: dict, dat: Datum, cornering_per_newton: float, static_load: float) -> dict:
+def _gear_object(values: dict, dat: Datum) -> dict:
     p = POINT_CONTACT
     contact = dat.position(values["location_in"])
     attachment = contact + np.array([0.0, 0.0, p["wheel_radius"] + p["extended_length"]])
@@ -226,7 +226,8 @@ def _gear_object(values: dict, dat: Datum, cornering_per_newton: float, static_l
             "vertical_stiffness": p["tyre_vertical_stiffness"],
             "vertical_damping": p["tyre_vertical_damping"],
             "longitudinal_slip_stiffness": p["longitudinal_slip_stiffness"],
-            "cornering_stiffness": cornering_per_newton * static_load,
+            "cornering_stiffness": 0.0,
+            "cornering_stiffness_per_load": math.degrees(values["static_friction"] * MAGIC_STIFFNESS * MAGIC_SHAPE),
             "rolling_resistance": values["rolling_friction"],
             "friction_static": values["static_friction"],
             "friction_sliding": values["static_friction"],
@@ -238,29 +239,13 @@ def _gear_object(values: dict, dat: Datum, cornering_per_newton: float, static_l
 #: JSBSim's default side-force coefficient (FGLGear: Pacejka B = 0.06 /deg, C = 2.8, D = static friction),
 #: slope at zero slip D B C per degree
 MAGIC_STIFFNESS, MAGIC_SHAPE = 0.06, 2.8
-#: mass at which the load-independent Fiala cornering stiffness matches JSBSim's load-proportional one, kg
-NOMINAL_MASS = 52_000.0
 
 
 def aircraft_definition_document(values: Published | None = None) -> dict:
     """The JSBSim 737 as a gearlife aircraft definition (JSON object, gear definition embedded)."""
     values = values or published()
     dat = datum(values)
-    # static load per main gear at the nominal mass (lever rule, CG 20 % MAC)
-    x = {p: dat.position(g["location_in"])[0] for p, g in values.gears.items()}
-    cg_x = -0.20 * dat.chord_m
-    nose_share = (cg_x - x["MLG-L"]) / (x["NLG"] - x["MLG-L"])
-    loads = {"MLG-L": 0.5 * (1 - nose_share), "MLG-R": 0.5 * (1 - nose_share), "NLG": nose_share}
-    weight = NOMINAL_MASS * names.G0
-    gears = {
-        p: _gear_object(
-            g,
-            dat,
-            math.degrees(g["static_friction"] * MAGIC_STIFFNESS * MAGIC_SHAPE),
-            loads[p] * weight,
-        )
-        for p, g in values.gears.items()
-    }
+    gears = {p: _gear_object(g, dat) for p, g in values.gears.items()}
     base = load_gear_definition()  # airframe controllers only (the observer does not use them)
     inertia = values.inertia_slug_ft2 * SLUG_FT2
     # operating empty weight + 24,200 lb fuel as in the XML: radii of gyration of that loading
@@ -290,8 +275,9 @@ def aircraft_definition_document(values: Published | None = None) -> dict:
             "*.shock_absorber": "737.xml spring_coeff (lbf/ft), damping_coeff and damping_coeff_rebound (lbf s/ft), "
             "linear; no preload (JSBSim's spring force is k x compression); no bearing friction; stroke beyond any "
             "landing (JSBSim has no end stop).",
-            "*.tyre.cornering_stiffness": "[N/rad] JSBSim's side-force slope D B C = static_friction x 0.06 x 2.8 "
-            f"per deg, times the gear's static load at {NOMINAL_MASS:.0f} kg (Fiala's is load independent).",
+            "*.tyre.cornering_stiffness_per_load": "[N/rad per N] JSBSim's side-force slope at zero slip, D B C = "
+            "static_friction x 0.06 x 2.8 per degree (FGLGear's default Pacejka coefficients), times the load as in "
+            "JSBSim; no constant part.",
             "*.tyre.friction_static": "737.xml static_friction (JSBSim's side-force peak); sliding = static.",
             "*.tyre.rolling_resistance": "737.xml rolling_friction.",
             "point_contact": "wheel radius, tyre stiffness and damping, wheel and sliding masses, spin inertia, slip "
@@ -349,17 +335,18 @@ def draw_touchdowns(per_kind: int, seed: int, kinds: Sequence[str] = KINDS) -> l
     crab (2-5 deg, a crosswind, wings level), hard (2.4-3.2 m/s, bounces)."""
     rng = np.random.default_rng(seed)
     out = []
-    for _ in range(per_kind):
+    for i in range(per_kind):
+        side = 1.0 if i % 2 else -1.0  # left and right wing down / crab in turn
         for kind in kinds:
             sink = rng.uniform(2.4, 3.2) if kind == "hard" else rng.uniform(0.8, 1.8)
-            roll = rng.choice([-1.0, 1.0]) * rng.uniform(2.0, 4.0) if kind == "one_gear" else 0.0
-            crab = rng.choice([-1.0, 1.0]) * rng.uniform(2.0, 5.0) if kind == "crab" else 0.0
+            roll = side * rng.uniform(2.0, 4.0) if kind == "one_gear" else 0.0
+            crab = side * rng.uniform(2.0, 5.0) if kind == "crab" else 0.0
             out.append(
                 Touchdown(
                     kind=kind,
                     seed=seed * 1000 + len(out),
                     fuel_kg=float(rng.uniform(3_000.0, 11_000.0)),
-                    airspeed_kt=float(rng.uniform(120.0, 135.0)),
+                    airspeed_kt=float(rng.uniform(125.0, 140.0)),
                     sink_speed=float(sink),
                     roll_deg=float(roll),
                     crab_deg=float(crab),

@@ -10,8 +10,8 @@ whole record) and nRMS (RMS of the difference over the true max |F|), writes
 ``bench/results/observer_independent.json``.
 
 Compared: Fz (the strut force: JSBSim's spring-damper, which the tabulated linear strut reproduces) and Fy
-(JSBSim's Pacejka side-force coefficient x load against the Fiala tyre with the same slope at the nominal
-load: meaningful in the crab and one-gear kinds). Fx is reported but not comparable at the impact: JSBSim
+(JSBSim's Pacejka side-force coefficient x load against the Fiala tyre with the same load-proportional slope,
+``cornering_stiffness_per_load``; meaningful where the tyres slip sideways, the crab kind). Fx is reported but not comparable at the impact: JSBSim
 has no wheel inertia, so no spin-up drag, only rolling friction x load; the observer's wheel spins up.
 Moments are not compared: JSBSim applies each gear force at a single contact point.
 """

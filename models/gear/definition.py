@@ -100,6 +100,7 @@ class TyreParameters:
     longitudinal_relaxation_length: float = 0.0  # m, 0: no lag
     lateral_relaxation_length: float = 0.0  # m, 0: no lag
     camber_stiffness: float = 0.0  # N/rad, lateral force per camber angle (lean toward -> force toward)
+    cornering_stiffness_per_load: float = 0.0  # N/rad per N of normal force, added to cornering_stiffness
 
 
 @dataclass(frozen=True)

@@ -34,6 +34,7 @@ TYRE_COLUMNS = (
     "longitudinal_relaxation_length",
     "lateral_relaxation_length",
     "camber_stiffness",
+    "cornering_stiffness_per_load",
 )
 #: per-gear integer indices, columns of ``gear_index`` (-1: none)
 GEAR_INDEX_COLUMNS = ("strut_q", "strut_v", "flex_q", "flex_v", "axle_joint")
@@ -93,7 +94,7 @@ def _sign(x: float) -> float:
 def fiala(tyre, normal_force: float, kappa: float, alpha: float):
     """Fiala (Fx, Fy, Mz) of one tyre (``tyre``: ``TYRE_COLUMNS``) on the friction circle; as
     ``models.gear.tyre.fiala_forces``."""
-    cs, ca = tyre[4], tyre[5]
+    cs, ca = tyre[4], tyre[5] + tyre[12] * normal_force
     tan_alpha = math.tan(alpha)
     limit = friction_limit(tyre, normal_force, kappa, alpha)
     abs_kappa = abs(kappa)

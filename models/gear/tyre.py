@@ -31,6 +31,7 @@ class TyreArrays:
     longitudinal_relaxation_length: np.ndarray
     lateral_relaxation_length: np.ndarray
     camber_stiffness: np.ndarray
+    cornering_stiffness_per_load: np.ndarray
 
     @classmethod
     def stack(cls, tyres: list[TyreParameters]) -> TyreArrays:
@@ -65,7 +66,7 @@ def fiala_forces(t: TyreArrays, normal_force, kappa, alpha):
     tan_alpha = np.tan(alpha)
     abs_kappa, abs_tan_alpha = np.abs(kappa), np.abs(tan_alpha)
     limit = friction_limit(t, normal_force, kappa, alpha)
-    cs, ca = t.longitudinal_slip_stiffness, t.cornering_stiffness
+    cs, ca = t.longitudinal_slip_stiffness, t.cornering_stiffness + t.cornering_stiffness_per_load * normal_force
 
     fx_sliding = limit - limit * limit / (4.0 * np.maximum(abs_kappa, 1e-12) * cs)
     fx = np.where(2.0 * cs * abs_kappa < limit, cs * abs_kappa, fx_sliding) * np.sign(kappa)

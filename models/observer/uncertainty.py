@@ -181,6 +181,7 @@ class ParameterSample:
             vertical_stiffness=stiffness * tyre.vertical_stiffness,
             longitudinal_slip_stiffness=stiffness * tyre.longitudinal_slip_stiffness,
             cornering_stiffness=stiffness * tyre.cornering_stiffness,
+            cornering_stiffness_per_load=stiffness * tyre.cornering_stiffness_per_load,
             vertical_damping=self.scale("tyre_damping") * tyre.vertical_damping,
         )
         return dataclasses.replace(gear, shock_absorber=strut, flexibility=flexibility, tyre=tyre)

@@ -1,10 +1,11 @@
 """The observer against an independent truth: touchdowns flown in JSBSim's 737 (bench/jsbsim_touchdowns.py).
 
 The observer sees the QAR file only, with the aircraft definition built from the 737's published XML
-values; the truth is JSBSim's own gear forces. Tolerances from ``bench/observer_independent.py`` (200 Hz:
-Fz peak error P95 2.4 %, crab Fy P95 48 %: the Fiala tyre's cornering stiffness is load independent, JSBSim's
-side force load proportional), with margin, so a broken strut law, timing or axis fails (a crab taken as
-no lateral velocity, or a side force of the wrong sign, is a 100 % Fy error).
+values; the truth is JSBSim's own gear forces. Tolerances from ``bench/observer_independent.py`` (200 Hz over
+20 touchdowns: Fz peak error P95 2.0 %, nRMS P95 3.8 %; crab Fy peak error worst 17.7 %, the Fiala curve
+below JSBSim's Pacejka one at 3-5 deg slip), with margin, so a broken strut law, timing or axis fails (a
+crab taken as no lateral velocity, or a side force of the wrong sign, is a 100 % Fy error; a cornering
+stiffness without its load-proportional part, 40 %).
 """
 
 from __future__ import annotations
@@ -23,9 +24,8 @@ from models.observer import aircraft_definition_from_dict, observe
 jsbsim_touchdowns = pytest.importorskip("bench.jsbsim_touchdowns", exc_type=ImportError)
 pytest.importorskip("jsbsim")
 
-#: |peak error| / nRMS of Fz, and |peak error| of Fy in the crab (JSBSim's side force is load
-#: proportional, the Fiala tyre's slope is fixed at the nominal load)
-FZ_PEAK, FZ_NRMS, FY_PEAK = 0.05, 0.05, 0.60
+#: |peak error| / nRMS of Fz, |peak error| of Fy in the crab
+FZ_PEAK, FZ_NRMS, FY_PEAK = 0.05, 0.06, 0.30
 
 
 @pytest.fixture(scope="module")

@@ -107,9 +107,9 @@ class GearForces:
         self._lever = np.zeros((3, n))
         self._contact_frame = np.zeros((3, 3, n))  # heading, lateral, normal (W)
         # last evaluation, per wheel, W frame, component-major (3, n)
-        #: tyre relaxation: lagged Fx/Fz and Fy/Fz per wheel, advanced by :meth:`advance`
-        self.force_lag = np.zeros((2, n))
-        self._lag_input = np.zeros((2, n))  # steady Fiala Fx/Fz, Fy/Fz at the last advance
+        #: tyre relaxation: lagged Fx/Fz, Fy/Fz and Mz/Fz per wheel, advanced by :meth:`advance`
+        self.force_lag = np.zeros((3, n))
+        self._lag_input = np.zeros((3, n))  # steady Fiala Fx/Fz, Fy/Fz, Mz/Fz at the last advance
         self._pending_step = -1.0  # < 0: relaxation off (steady tyre) until the first advance
         self._wheel_out = np.zeros((kernels.WHEEL_OUT_ROWS, n))
         self.contact_point = self._wheel_out[0:3]
@@ -224,11 +224,12 @@ class GearForces:
         camber = np.arcsin(np.clip((normal * axis).sum(axis=0), -1.0, 1.0))
         rolling = np.minimum(1.0, np.abs(vx) / SLIP_SPEED_FLOOR)
         fy = fy - np.where(loaded, t.camber_stiffness * camber * rolling, 0.0)  # camber thrust toward the lean
-        lengths = (t.longitudinal_relaxation_length, t.lateral_relaxation_length)
+        # Mz lags with the lateral relaxation length (Pacejka 2012 sec. 7.2: both from the lagged side slip)
+        lengths = (t.longitudinal_relaxation_length, t.lateral_relaxation_length, t.lateral_relaxation_length)
         if self._pending_step < 0.0:  # never advanced: steady tyre
-            lengths = (np.zeros_like(lengths[0]), np.zeros_like(lengths[1]))
+            lengths = tuple(np.zeros_like(length) for length in lengths)
         lagged_forces = []
-        for d, (steady, length) in enumerate(zip((fx, fy), lengths)):
+        for d, (steady, length) in enumerate(zip((fx, fy, mz), lengths)):
             if self._pending_step > 0.0:
                 coefficient = np.where(loaded, steady / np.where(loaded, fz, 1.0), 0.0)
                 tau = np.where(length > 0.0, length, 1.0) / speed
@@ -238,11 +239,11 @@ class GearForces:
                 self.force_lag[d] = np.where(loaded, np.where(length > 0.0, relaxed, self.force_lag[d]), 0.0)
                 self._lag_input[d] = coefficient
             lagged_forces.append(np.where(length > 0.0, self.force_lag[d] * fz, steady))
-        fx, fy = lagged_forces
+        fx, fy, mz = lagged_forces
         horizontal = np.hypot(fx, fy)
         limit = friction_limit(t, fz, kappa, alpha)
         scale = np.where(horizontal > limit, limit / np.maximum(horizontal, 1e-300), 1.0)
-        fx, fy = fx * scale, fy * scale
+        fx, fy, mz = fx * scale, fy * scale, mz * scale
         my = rolling_resistance_moment(t, fz, np.minimum(loaded_radius, t.unloaded_radius), spin_rate)
 
         self.contact_point[:] = c + self._lever
@@ -257,7 +258,8 @@ class GearForces:
         """Advance the tyre relaxation states by ``time_step`` s at the next :meth:`evaluate`.
 
         Relaxation length ``sigma`` (first-order lag of the tyre force, Pacejka 2012 sec. 7.2): per wheel and
-        direction ``sigma / V dc/dt = c_ss - c`` for the force coefficient ``c = F / Fz``, the steady Fiala
+        direction ``sigma / V dc/dt = c_ss - c`` for the force coefficient ``c = F / Fz`` (the aligning moment
+        ``Mz / Fz`` with the lateral length, as it follows the same lagged side slip), the steady Fiala
         value ``c_ss`` taken linear between the evaluation after the previous advance and the next one (exact
         for that input, second order in the step); the lagged force ``c Fz`` is put back on the friction
         circle; an unloaded tyre relaxes to zero. Lagging the force, not the slip, keeps the state bounded

@@ -139,9 +139,9 @@ def tyre_contact(
     """Tyre forces of every wheel (W frame, at the contact points) and their wrenches into ``fext``.
 
     ``runway``: (3, m) distance, elevation, nodal slope; m = 0 for the even runway. Tyre relaxation:
-    ``force_lag`` (2, n) holds the lagged Fx/Fz and Fy/Fz used where the relaxation length is > 0 (then
-    put back on the friction circle; ``step`` < 0: relaxation off, steady forces); with ``step`` > 0 it first
-    advances over ``step`` s from the steady
+    ``force_lag`` (3, n) holds the lagged Fx/Fz, Fy/Fz and Mz/Fz used where the relaxation length is > 0 (Mz
+    with the lateral length; then put back on the friction circle, Mz scaled with Fy; ``step`` < 0: relaxation
+    off, steady forces); with ``step`` > 0 it first advances over ``step`` s from the steady
     Fiala values ``lag_input`` of the last advance to the current ones (:func:`relaxed`; an unloaded tyre
     relaxes to zero), which are stored.
     """
@@ -201,23 +201,26 @@ def tyre_contact(
         if fz > 0.0:  # camber thrust toward the lean (camber angle asin(n . axis)), while rolling
             fy -= t[11] * math.asin(min(max(na, -1.0), 1.0)) * min(1.0, abs(vx) / SLIP_SPEED_FLOOR)
         if (t[9] > 0.0 or t[10] > 0.0) and step >= 0.0:
-            steady = (fx, fy)
-            for d in range(2):
+            steady = (fx, fy, mz)
+            for d in range(3):
+                length = t[9 + min(d, 1)]  # the aligning moment lags with the lateral relaxation length
                 if step > 0.0:
                     coefficient = steady[d] / fz if fz > 0.0 else 0.0
                     if fz <= 0.0:
                         force_lag[d, i] = 0.0
-                    elif t[9 + d] > 0.0:
-                        force_lag[d, i] = relaxed(force_lag[d, i], lag_input[d, i], coefficient, speed, t[9 + d], step)
+                    elif length > 0.0:
+                        force_lag[d, i] = relaxed(force_lag[d, i], lag_input[d, i], coefficient, speed, length, step)
                     lag_input[d, i] = coefficient
             if t[9] > 0.0:
                 fx = force_lag[0, i] * fz
             if t[10] > 0.0:
                 fy = force_lag[1, i] * fz
+                mz = force_lag[2, i] * fz
         limit = friction_limit(t, fz, kappa, alpha)
         horizontal = math.hypot(fx, fy)
         if horizontal > limit:
-            fx, fy = fx * limit / horizontal, fy * limit / horizontal
+            scale = limit / horizontal
+            fx, fy, mz = fx * scale, fy * scale, mz * scale
         my = -t[6] * fz * min(loaded_radius, r0) * math.tanh(spin_rate / SPIN_SCALE)
         f0 = h0 * fx + l0 * fy + n0 * fz
         f1 = h1 * fx + l1 * fy + n1 * fz

@@ -82,3 +82,39 @@ def test_camber_thrust_of_a_rolled_free_rolling_wheel(backend):
     assert loaded.sum() >= 2 and np.abs(forces.slip_ratio[loaded]).max() < 1e-9
     expected = -forces.tyres.camber_stiffness * roll
     np.testing.assert_allclose(forces.contact_force[1, loaded], expected[loaded], rtol=1e-6)
+
+
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_side_force_and_aligning_moment_follow_the_relaxation_length(backend):
+    """Free-rolling wheels given a constant slip angle (1 m/s sideways at 60 m/s) from rest: the side force
+    and the aligning moment both build up as a first-order lag over the lateral relaxation length sigma
+    (Pacejka 2012 sec. 7.2), ``y = c (1 - (tau/h)(e^(h/tau) - 1) e^(-t/tau))`` with ``tau = sigma / V`` for the
+    input ramped over the first step (the advance's linear input)."""
+    definition = load_gear_definition()
+    gear_model = build_aircraft_model(definition, 60000.0, 0.25)
+    forces = GearForces(gear_model, Runway.even(), 288.15, backend=backend)
+    model, data = gear_model.model, gear_model.data
+    q = pin.neutral(model)
+    pin.forwardKinematics(model, data, q)
+    centres = np.array([data.oMi[j].translation for j in forces.wheel_joints])
+    q[2] = -(centres[:, 2] - forces.tyres.unloaded_radius).min() - 0.06
+    v = np.zeros(model.nv)
+    v[0], v[1] = 60.0, 1.0
+    forces.evaluate(q, v)
+    radius = forces.tyres.unloaded_radius - np.maximum(forces.deflection, 0.0) / 3.0
+    for (name, k, _), r in zip(gear_model.wheels, radius):
+        v[gear_model.gears[name].wheel_v[k - 1]] = 60.0 / r  # free rolling: slip ratio 0
+    forces.evaluate(q, v)  # never advanced: the steady forces
+    loaded = forces.normal_force > 0.0
+    steady_fy = forces.contact_force[1, loaded].copy()
+    steady_mz = forces.contact_moment[2, loaded].copy()
+    assert np.all(steady_fy < -1e3) and np.all(steady_mz > 10.0)  # toward the slip, restoring moment
+    h = 1e-3
+    tau = forces.tyres.lateral_relaxation_length[loaded] / 60.0
+    for step in range(1, 41):
+        forces.advance(h)
+        forces.evaluate(q, v)
+        expected = 1.0 - tau / h * np.expm1(h / tau) * np.exp(-step * h / tau)
+        np.testing.assert_allclose(forces.contact_force[1, loaded] / steady_fy, expected, rtol=1e-9)
+        np.testing.assert_allclose(forces.contact_moment[2, loaded] / steady_mz, expected, rtol=1e-9)
+    assert expected.min() > 0.95  # followed to the steady state

@@ -27,6 +27,7 @@ from app.observability.logs import configure_logging
 from app.observability.metrics import RequestObservability
 from app.observability.router import router as metrics_router
 from app.problems import install_problem_handlers, problem_response
+from app.processing.engine import current_versions
 from app.processing.router import router as processing_router
 from app.throttle import close_clients
 
@@ -51,6 +52,9 @@ async def sweep_partial_uploads() -> None:
 @asynccontextmanager
 async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
     sweeper = asyncio.create_task(sweep_partial_uploads())
+    # every fatigue read names the model version in force, which takes seconds to work out (the aircraft
+    # definition, the fatigue model's digest) once per process: before the first request, not during it
+    await run_in_threadpool(current_versions)
     yield
     sweeper.cancel()
     await close_clients()

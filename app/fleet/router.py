@@ -55,7 +55,8 @@ def list_aircraft(
 ) -> Page[AircraftRead]:
     """The operator's aircraft, filtered by exact registration or type."""
     stmt = service.aircraft_query(principal.operator_id, registration, aircraft_type)
-    return paginate(session, stmt, page, request, response, AircraftRead)
+    result = paginate(session, stmt, page, request, response, AircraftRead, build=service.aircraft_of)
+    return result.model_copy(update={"items": service.with_gear_positions(session, result.items)})
 
 
 @router.get("/aircraft/{aircraft_id}", response_model=AircraftDetail)

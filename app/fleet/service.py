@@ -9,17 +9,19 @@ from collections.abc import Iterable, Sequence
 from datetime import datetime
 from typing import Any, TypeVarTuple
 
-from sqlalchemy import Select, case, select, update
+from sqlalchemy import Row, Select, case, select, update
 from sqlalchemy.exc import IntegrityError
-from sqlalchemy.orm import Session, selectinload
+from sqlalchemy.orm import Session
 
 from app.db import utcnow
 from app.fleet import log_card
 from app.fleet.schemas import (
     AircraftCreate,
+    AircraftRead,
     ComponentCreate,
     ComponentRead,
     FittedComponent,
+    GearPositionRead,
     Installation,
     LogCardEntryCreate,
     LogCardEntryRead,
@@ -59,11 +61,33 @@ def create_aircraft(session: Session, operator_id: int, data: AircraftCreate) ->
 
 def aircraft_query(
     operator_id: int, registration: str | None = None, aircraft_type: str | None = None
-) -> Select[Aircraft]:
-    """The operator's aircraft, optionally filtered, oldest first."""
-    stmt = select(Aircraft).where(Aircraft.operator_id == operator_id).options(selectinload(Aircraft.gear_positions))
+) -> Select[int, str, str, str, datetime]:
+    """The operator's aircraft as plain columns (no ORM objects: a list page is read often), optionally filtered,
+    oldest first; :func:`aircraft_of` makes each row an :class:`AircraftRead`, :func:`with_gear_positions` adds
+    the positions of a page in one query."""
+    stmt = select(Aircraft.id, Aircraft.registration, Aircraft.msn, Aircraft.aircraft_type, Aircraft.created_at).where(
+        Aircraft.operator_id == operator_id
+    )
     stmt = where_equal(stmt, (Aircraft.registration, registration), (Aircraft.aircraft_type, aircraft_type))
     return stmt.order_by(Aircraft.id)
+
+
+def aircraft_of(row: Row[int, str, str, str, datetime]) -> AircraftRead:
+    """An :func:`aircraft_query` row, gear positions still empty."""
+    return AircraftRead.model_validate({**row._mapping, "gear_positions": []})
+
+
+def with_gear_positions(session: Session, aircraft: Sequence[AircraftRead]) -> list[AircraftRead]:
+    """The aircraft with their gear positions (one query for all)."""
+    positions: dict[int, list[GearPositionRead]] = {a.id: [] for a in aircraft}
+    rows = session.execute(
+        select(GearPosition.aircraft_id, GearPosition.id, GearPosition.position)
+        .where(GearPosition.aircraft_id.in_(positions))
+        .order_by(GearPosition.id)
+    )
+    for aircraft_id, position_id, position in rows:
+        positions[aircraft_id].append(GearPositionRead(id=position_id, position=position))
+    return [a.model_copy(update={"gear_positions": positions[a.id]}) for a in aircraft]
 
 
 def get_aircraft(session: Session, operator_id: int, aircraft_id: int) -> Aircraft:

@@ -4,15 +4,17 @@ Run: ``.venv/bin/python bench/observer_independent.py [per_kind] [seed]`` from t
 5 touchdowns of each kind, seed 9_2026). Flies the touchdowns (``bench/jsbsim_touchdowns.py``: JSBSim's
 737, BOGEY point-contact gears), writes their QAR files as ``gearlife synth`` does, runs ``gearlife
 observe`` (the CLI, in a subprocess) on each with the aircraft definition built from the 737's published
-XML values only, and compares the observed main-gear loads in body axes with JSBSim's gear forces.
-Prints per kind and rate the median / P95 / worst |peak error| (% of the true peak, same-sign extreme,
-whole record) and nRMS (RMS of the difference over the true max |F|), writes
-``bench/results/observer_independent.json``.
+XML values only, and again in process with the observer's radio-altitude contact alignment, and compares the
+observed main-gear loads in body axes with JSBSim's gear forces. Prints per rate, condition and kind the
+median / P95 / worst |peak error| (% of the true peak, same-sign extreme, whole record) and nRMS (RMS of the
+difference over the true max |F|), Fx after the spin-up and the observer's spin-up Fx (both in % of the
+gear's Fz peak), writes ``bench/results/observer_independent.json``.
 
 Compared: Fz (the strut force: JSBSim's spring-damper, which the tabulated linear strut reproduces) and Fy
 (JSBSim's Pacejka side-force coefficient x load against the Fiala tyre with the same load-proportional slope,
-``cornering_stiffness_per_load``; meaningful where the tyres slip sideways, the crab kind). Fx is reported but not comparable at the impact: JSBSim
-has no wheel inertia, so no spin-up drag, only rolling friction x load; the observer's wheel spins up.
+``cornering_stiffness_per_load``; meaningful where the tyres slip sideways, the crab kind). Fx has no
+meaningful relative peak error (JSBSim's is rolling friction x load, < 5 % of Fz): JSBSim has no wheel
+inertia, so no spin-up drag; the observer's wheel spins up.
 Moments are not compared: JSBSim applies each gear force at a single contact point.
 """
 
@@ -38,13 +40,23 @@ sys.path.insert(0, str(ROOT))
 
 from bench.jsbsim_touchdowns import KINDS, draw_touchdowns, read_truth, write_touchdowns  # noqa: E402
 from bench.observer_accuracy import _peak_error  # noqa: E402
+from models.flight_data import read_flight_file  # noqa: E402
 from models.gear import MAIN_GEAR_POSITIONS  # noqa: E402
+from models.observer import ObserverOptions, load_aircraft_definition, observe  # noqa: E402
 
 #: touchdown seed of the study (the test uses another)
 SEED = 9_2026
 RATES = (200.0, 50.0)
 #: compared components (body axes) and their column in the loads CSV / truth
 COMPONENTS = {"Fx": 0, "Fy": 1, "Fz": 2}
+#: observer runs: the CLI with its defaults, and in process with the radio-altitude contact alignment
+CONDITIONS: dict[str, ObserverOptions | None] = {
+    "cli": None,
+    "radio-altitude alignment": ObserverOptions(contact_alignment="radio_altitude"),
+}
+METRICS = ("Fz peak", "Fz nrms", "Fy peak", "Fy nrms", "Fx peak", "Fx rolling /Fz", "Fx spin-up /Fz")
+#: Fx of the observer's wheel spin-up: the first this long after a gear's first contact, s
+SPIN_UP = 0.1
 #: a component whose true peak is below this share of the gear's Fz peak has no meaningful relative error
 MEANINGFUL_SHARE = 0.05
 
@@ -70,97 +82,116 @@ def read_loads_csv(path: Path) -> dict[tuple[str, str], tuple[np.ndarray, np.nda
 
 
 def gear_errors(time_obs: np.ndarray, observed: np.ndarray, time_true: np.ndarray, true: np.ndarray) -> dict:
-    """Peak error and nRMS per component over the observed window; None where the true peak is too small."""
+    """Metric -> relative error (None where the true peak is too small to give one), over the observed window.
+
+    Per component: ``peak`` (same-sign extreme) and ``nrms``. Fx besides, in % of the gear's Fz peak: ``Fx
+    rolling`` the RMS difference from :data:`SPIN_UP` after the first contact on (both rolling friction x
+    load), ``Fx spin-up`` the observed |Fx| extreme within it (JSBSim has none)."""
     inside = (time_true >= time_obs[0]) & (time_true <= time_obs[-1])
     fz_peak = np.abs(true[inside, 2]).max()
-    out = {}
+    out: dict = {}
     for component, k in COMPONENTS.items():
         on_obs = np.interp(time_obs, time_true, true[:, k])
         error, peak = _peak_error(observed[:, k], true[inside, k])
-        scale = np.abs(on_obs).max()
         meaningful = abs(peak) >= MEANINGFUL_SHARE * fz_peak
-        out[component] = {
-            "peak_error": error if meaningful else None,
-            "nrms": float(np.sqrt(np.mean((observed[:, k] - on_obs) ** 2)) / scale) if meaningful else None,
-            "true_peak": peak,
-        }
+        out[f"{component} peak"] = error if meaningful else None
+        out[f"{component} nrms"] = (
+            float(np.sqrt(np.mean((observed[:, k] - on_obs) ** 2)) / np.abs(on_obs).max()) if meaningful else None
+        )
+    contact = time_true[np.flatnonzero(true[:, 2] > 0.0)[0]]
+    rolling = time_obs >= contact + SPIN_UP
+    fx_true = np.interp(time_obs, time_true, true[:, 0])
+    out["Fx rolling /Fz"] = float(np.sqrt(np.mean((observed[rolling, 0] - fx_true[rolling]) ** 2)) / fz_peak)
+    out["Fx spin-up /Fz"] = float(np.abs(observed[~rolling & (time_obs >= contact), 0]).max() / fz_peak)
     return out
 
 
+def _compare(rows: list, flown: list, qar: list, folder: Path, rate: float, condition: str, observed: dict) -> None:
+    for touchdown, path in zip(flown, qar, strict=True):
+        t_true, true = read_truth(folder / f"{touchdown.name}.truth.h5")
+        row: dict = {"name": touchdown.name, "kind": touchdown.kind, "rate": rate, "condition": condition}
+        if (path.name, MAIN_GEAR_POSITIONS[0]) not in observed:
+            rows.append({**row, "error": "no landing observed"})
+            continue
+        row["gears"] = {p: gear_errors(*observed[(path.name, p)], t_true, true[p]) for p in MAIN_GEAR_POSITIONS}
+        rows.append(row)
+
+
+def observe_in_process(qar: list[Path], aircraft: Path, options: ObserverOptions) -> dict:
+    """As :func:`read_loads_csv` gives them, from ``models.observer.observe`` with ``options``."""
+    definition = load_aircraft_definition(aircraft)
+    observed = {}
+    for path in qar:
+        landings = observe(read_flight_file(path), definition, options).landings
+        if landings:
+            for position, gear in landings[0].gears.items():
+                observed[(path.name, position)] = (gear.time, gear.axle_load_body[:, :3])
+    return observed
+
+
 def run(per_kind: int, seed: int, work: Path) -> list[dict]:
-    """Fly, record at each rate, observe through the CLI, compare."""
+    """Fly, record at each rate, observe through the CLI (and in process with other options), compare."""
     touchdowns = draw_touchdowns(per_kind, seed)
-    rows = []
+    rows: list[dict] = []
     for rate in RATES:
         folder = work / f"{rate:.0f}Hz"
         manifest = write_touchdowns(folder, touchdowns, rate=rate)
         for entry in manifest["touchdowns"]:
             if "error" in entry:
-                rows.append({"name": entry["kind"], "kind": entry["kind"], "rate": rate, "error": entry["error"]})
+                for condition in CONDITIONS:
+                    rows.append({"kind": entry["kind"], "rate": rate, "condition": condition, "error": entry["error"]})
         flown = [t for t, e in zip(touchdowns, manifest["touchdowns"], strict=True) if "error" not in e]
         qar = [folder / f"{t.name}.qar.h5" for t in flown]
-        start = time.time()
-        try:
-            observe_cli(qar, folder / "aircraft.json", folder / "loads.csv")
-        except subprocess.CalledProcessError as exc:
-            raise SystemExit(f"gearlife observe failed at {rate} Hz: {exc.stderr[-2000:]}") from None
-        observed = read_loads_csv(folder / "loads.csv")
-        for touchdown, path in zip(flown, qar, strict=True):
-            t_true, true = read_truth(folder / f"{touchdown.name}.truth.h5")
-            row: dict = {"name": touchdown.name, "kind": touchdown.kind, "rate": rate}
-            if (path.name, MAIN_GEAR_POSITIONS[0]) not in observed:
-                rows.append({**row, "error": "no landing observed"})
-                continue
-            row["gears"] = {p: gear_errors(*observed[(path.name, p)], t_true, true[p]) for p in MAIN_GEAR_POSITIONS}
-            rows.append(row)
-        print(f"{rate:.0f} Hz: observed {len(flown)} files through the CLI, {time.time() - start:.1f} s wall")
+        for condition, options in CONDITIONS.items():
+            start = time.time()
+            if options is None:
+                try:
+                    observe_cli(qar, folder / "aircraft.json", folder / "loads.csv")
+                except subprocess.CalledProcessError as exc:
+                    raise SystemExit(f"gearlife observe failed at {rate} Hz: {exc.stderr[-2000:]}") from None
+                observed = read_loads_csv(folder / "loads.csv")
+            else:
+                observed = observe_in_process(qar, folder / "aircraft.json", options)
+            _compare(rows, flown, qar, folder, rate, condition, observed)
+            print(f"{rate:.0f} Hz {condition}: {len(flown)} files observed, {time.time() - start:.1f} s wall")
     return rows
 
 
+def _statistics(values: np.ndarray) -> dict | None:
+    if not values.size:
+        return None
+    return {"n": int(values.size), "median": float(np.median(values)), "p95": float(np.percentile(values, 95)),
+            "worst": float(values.max())}  # fmt: skip
+
+
 def summarise(rows: list[dict]) -> dict:
-    """Median / P95 / worst |error| per rate, kind (and all kinds) and component."""
+    """Median / P95 / worst |error| per rate, condition, kind (and all kinds) and metric."""
     summary: dict = {}
     for rate in RATES:
-        for kind in (*KINDS, "all"):
-            selected = [r for r in rows if r["rate"] == rate and kind in (r["kind"], "all") and "gears" in r]
-            failed = sum(1 for r in rows if r["rate"] == rate and kind in (r["kind"], "all") and "error" in r)
-            entry: dict = {"touchdowns": len(selected), "failed": failed}
-            for component in COMPONENTS:
-                for metric in ("peak_error", "nrms"):
-                    values = np.abs(
-                        [
-                            v
-                            for r in selected
-                            for p in MAIN_GEAR_POSITIONS
-                            if (v := r["gears"][p][component][metric]) is not None
-                        ]
-                    )
-                    entry[f"{component} {metric}"] = (
-                        {
-                            "n": int(values.size),
-                            "median": float(np.median(values)),
-                            "p95": float(np.percentile(values, 95)),
-                            "worst": float(values.max()),
-                        }
-                        if values.size
-                        else None
-                    )
-            summary[f"{rate:.0f} Hz {kind}"] = entry
+        for condition in CONDITIONS:
+            for kind in (*KINDS, "all"):
+                chosen = [r for r in rows if (r["rate"], r["condition"]) == (rate, condition)]
+                chosen = [r for r in chosen if kind in (r["kind"], "all")]
+                selected = [r for r in chosen if "gears" in r]
+                entry: dict = {"touchdowns": len(selected), "failed": len(chosen) - len(selected)}
+                for metric in METRICS:
+                    values = [r["gears"][p][metric] for r in selected for p in MAIN_GEAR_POSITIONS]
+                    entry[metric] = _statistics(np.abs([v for v in values if v is not None]))
+                summary[f"{rate:.0f} Hz {condition} {kind}"] = entry
     return summary
 
 
 def print_table(summary: dict) -> None:
     print("|error| %, median / P95 / worst over touchdowns x 2 main gears (n = gears with a meaningful true peak)")
-    columns = [f"{c} {m}" for c in COMPONENTS for m in ("peak_error", "nrms")]
-    print(f"{'rate kind':18s}{'ok/failed':>10s}" + "".join(f"{c:>24s}" for c in columns))
+    print(f"{'rate condition kind':42s}{'ok/failed':>10s}" + "".join(f"{c:>24s}" for c in METRICS))
     for name, entry in summary.items():
         cells = []
-        for c in columns:
+        for c in METRICS:
             s = entry[c]
             cells.append(
                 f"{100 * s['median']:5.1f}/{100 * s['p95']:5.1f}/{100 * s['worst']:5.1f} n{s['n']}" if s else "-"
             )
-        print(f"{name:18s}{entry['touchdowns']:>6d}/{entry['failed']:<3d}" + "".join(f"{c:>24s}" for c in cells))
+        print(f"{name:42s}{entry['touchdowns']:>6d}/{entry['failed']:<3d}" + "".join(f"{c:>24s}" for c in cells))
 
 
 def main() -> None:

@@ -34,7 +34,7 @@ INTEGRATOR = "velocity_verlet"
 class BaseForces(Protocol):
     """Generalized force on the base coordinates at (q, v, t), written into ``tau``."""
 
-    def __call__(self, tau: np.ndarray, q: np.ndarray, v: np.ndarray, time: float) -> None: ...
+    def __call__(self, tau: np.ndarray, q: np.ndarray, v: np.ndarray, time: float, /) -> None: ...
 
 
 class GearDynamics:

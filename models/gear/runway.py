@@ -12,10 +12,11 @@ synthesised as a sum of cosines with random phases between ``n_min`` and ``n_max
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import numpy.typing as npt
 
 RUNWAY_DIR = Path(__file__).parent / "data" / "runways"
 REFERENCE_SPATIAL_FREQUENCY = 0.1  # cycles/m, n0 of the PSD model
@@ -28,6 +29,8 @@ class Runway:
     name: str
     distance: np.ndarray  # (m,) m from the threshold, increasing
     elevation_profile: np.ndarray  # (m,) m
+    #: dh/dx at the profile points (central differences), set from the profile
+    _node_slope: npt.NDArray[np.float64] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         slope = (
@@ -42,7 +45,7 @@ class Runway:
         """True for the flat runway (no profile)."""
         return self.distance.size == 0
 
-    def surface(self, x) -> tuple[np.ndarray, np.ndarray]:
+    def surface(self, x: npt.ArrayLike) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """(elevation m, longitudinal slope dh/dx) at distances ``x`` m; level beyond the profile ends.
 
         Elevation is linear between profile points; the slope is the interpolated nodal
@@ -55,7 +58,7 @@ class Runway:
         slope = np.interp(x, self.distance, self._node_slope, left=0.0, right=0.0)
         return np.interp(x, self.distance, self.elevation_profile), slope
 
-    def elevation(self, x, y=0.0):
+    def elevation(self, x: npt.ArrayLike, y: npt.ArrayLike = 0.0) -> npt.NDArray[np.float64]:
         """Runway elevation at (x, y), m (profiles are uniform across the width)."""
         elevation, _ = self.surface(x)
         return np.broadcast_to(elevation, np.broadcast(elevation, np.asarray(y)).shape).copy()

@@ -67,7 +67,7 @@ class AircraftDefinition:
         return hashlib.sha256(canonical.encode()).hexdigest()
 
 
-def _require(document: dict, key: str, where: str) -> Any:
+def _require(document: dict[str, Any], key: str, where: str) -> Any:
     if not isinstance(document, dict) or key not in document:
         raise ObserverError(f"aircraft definition: {where}{key!r} is missing")
     return document[key]
@@ -80,7 +80,7 @@ def _position(value: Any, where: str) -> np.ndarray:
     return array
 
 
-def _gear_document(spec: Any, base: Path) -> dict:
+def _gear_document(spec: Any, base: Path) -> dict[str, Any]:
     """The gear-definition JSON object referenced or embedded by ``spec``."""
     if isinstance(spec, dict) and len(spec) == 1:
         kind, value = next(iter(spec.items()))
@@ -97,7 +97,7 @@ def _gear_document(spec: Any, base: Path) -> dict:
     )
 
 
-def aircraft_definition_from_dict(document: dict, base: Path = DATA_DIR) -> AircraftDefinition:
+def aircraft_definition_from_dict(document: dict[str, Any], base: Path = DATA_DIR) -> AircraftDefinition:
     """Parse a definition object; relative gear paths resolve against ``base``."""
     if _require(document, "format", "") != FORMAT or _require(document, "format_version", "") != FORMAT_VERSION:
         raise ObserverError(f"aircraft definition: format must be {FORMAT!r} version {FORMAT_VERSION}")

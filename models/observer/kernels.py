@@ -17,7 +17,9 @@ def tyre_table(tyres: TyreArrays) -> np.ndarray:
 
 
 @njit(cache=True)
-def cholesky_solve_blocks(mass: np.ndarray, blocks: np.ndarray, rhs: np.ndarray, out: np.ndarray, work: np.ndarray):
+def cholesky_solve_blocks(
+    mass: np.ndarray, blocks: np.ndarray, rhs: np.ndarray, out: np.ndarray, work: np.ndarray
+) -> None:
     """``out[s:s+n] = M[s:s+n, s:s+n]^-1 rhs[s-6:s-6+n]`` for each diagonal block ``(s, n)`` of ``blocks``
     (the gears: independent subtrees of the base, so ``M_gg`` is block diagonal). ``M`` symmetric positive
     definite, only its upper triangle read (what ``pinocchio.crba`` fills); Cholesky factors in ``work``."""

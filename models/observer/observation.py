@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -230,7 +231,7 @@ def _observe_landing(
     cycle: LandingCycle,
     record_span: tuple[float, float],
     mass_correction: tuple[float, float],
-) -> tuple[ObservedLanding, dict]:
+) -> tuple[ObservedLanding, dict[str, Any]]:
     touchdown = cycle.touchdown_time
     record_start, record_end = record_span
     mass_scale, cg_offset = mass_correction
@@ -253,19 +254,21 @@ def _observe_landing(
     if spin_up is not None:
         alignment, event_time = "wheel_speed", spin_up
 
-        def event(q, v):
-            return v[model.main_wheel_v].max() > options.wheel_speed_threshold
+        def event(q: np.ndarray, v: np.ndarray) -> bool:
+            return bool(v[model.main_wheel_v].max() > options.wheel_speed_threshold)
     else:
         wow_rate = min(channels[aircraft.weight_on_wheels[p]].frequency for p in MAIN_GEAR_POSITIONS)
         alignment, event_time = "weight_on_wheels", touchdown - 0.5 / wow_rate - aircraft.squat_switch.delay
         threshold = aircraft.squat_switch.threshold_stroke
 
-        def event(q, v):
-            return q[model.main_strut_q].max() > threshold
+        def event(q: np.ndarray, v: np.ndarray) -> bool:
+            return bool(q[model.main_strut_q].max() > threshold)
 
     fused: CgVelocity | None = None
 
-    def free(contact: float, lateral_velocity: float, spin_up: float = 0.0):
+    def free(
+        contact: float, lateral_velocity: float, spin_up: float = 0.0
+    ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, float, LoadHistory, np.ndarray]:
         """Free phase from the recorded state at ``contact`` s with a world lateral CG velocity, m/s."""
         heading = float(channels[names.HEADING].at(contact))
         quaternion = motion.attitude(np.array([contact]), heading)[0]

@@ -220,7 +220,7 @@ class ObserverModel:
         stride = self.output_stride
         wrench = np.concatenate([force_body, np.zeros(3)])
 
-        def base_forces(tau, q_, v_, t_):
+        def base_forces(tau: np.ndarray, q_: np.ndarray, v_: np.ndarray, t_: float) -> None:
             tau[:6] = wrench
 
         dynamics = GearDynamics(self.gear_forces, base_forces)

@@ -12,12 +12,20 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, fields
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
+import numpy.typing as npt
 
 from models.flight_data.parameters import G0
 
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
+
 DEFAULT_DEFINITION = Path(__file__).parent / "data" / "narrowbody_v1.json"
+#: a 5 x 5 matrix per table stroke station, as read from the JSON (nested tuples)
+StationTables = tuple[tuple[tuple[float, ...], ...], ...]
+Record = TypeVar("Record", bound="DataclassInstance")
 
 
 @dataclass(frozen=True)
@@ -79,9 +87,9 @@ class FlexibilityParameters:
     structural_mass: float | None = None  # kg
     section_radius_of_gyration: float | None = None  # m
     table_stroke: tuple[float, ...] = ()  # m
-    stiffness_table: tuple = ()  # (stations, 5, 5)
-    damping_table: tuple = ()  # (stations, 5, 5) or empty
-    mass_table: tuple = ()  # (stations, 5, 5) or empty
+    stiffness_table: StationTables = ()  # (stations, 5, 5)
+    damping_table: StationTables = ()  # (stations, 5, 5) or empty
+    mass_table: StationTables = ()  # (stations, 5, 5) or empty
 
 
 @dataclass(frozen=True)
@@ -216,12 +224,12 @@ class GearDefinition:
         }
 
 
-def _tuples(value):
+def _tuples(value: Any) -> Any:
     """JSON lists (nested) as tuples."""
     return tuple(_tuples(v) for v in value) if isinstance(value, list) else value
 
 
-def _record(cls, data: dict, section: str):
+def _record(cls: type[Record], data: dict[str, Any], section: str) -> Record:
     """Build dataclass ``cls`` from a JSON object; optional keys take the dataclass defaults."""
     known = {f.name for f in fields(cls)}
     unknown = set(data) - known
@@ -233,7 +241,7 @@ def _record(cls, data: dict, section: str):
         raise ValueError(f"gear definition: {section}: {exc}") from None
 
 
-def _gear(name: str, data: dict, attachment) -> GearParameters:
+def _gear(name: str, data: dict[str, Any], attachment: npt.ArrayLike) -> GearParameters:
     offsets = tuple(data.get("wheel_offsets", ()))
     if offsets and not 1 <= len(offsets) <= 4:
         raise ValueError(f"gear definition: {name} has {len(offsets)} wheels (1-4 per axle)")
@@ -260,7 +268,7 @@ def load_gear_definition(path: str | Path | None = None) -> GearDefinition:
     return gear_definition_from_dict(json.loads(Path(path or DEFAULT_DEFINITION).read_text()))
 
 
-def gear_definition_from_dict(data: dict) -> GearDefinition:
+def gear_definition_from_dict(data: dict[str, Any]) -> GearDefinition:
     """Gear definition from the parsed JSON object (e.g. embedded in an observer aircraft definition).
 
     Main gears: ``main_gear`` with ``attachment_left`` (the right gear mirrored, v1), or independent

@@ -22,7 +22,10 @@ high rotational modes.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
+import numpy.typing as npt
 from scipy.linalg import eigh
 
 from models.gear.definition import FlexibilityParameters
@@ -30,37 +33,58 @@ from models.gear.definition import FlexibilityParameters
 FLEXIBILITY_COORDINATES = ("ux", "uy", "rx", "ry", "rz")
 
 
-def cantilever_tip_stiffness(p: FlexibilityParameters, length):
+class CantileverBeam(NamedTuple):
+    """The beam fields of a ``"cantilever"`` :class:`FlexibilityParameters`, all given (SI units)."""
+
+    bending_stiffness_fore_aft: float
+    bending_stiffness_lateral: float
+    torsional_stiffness: float
+    structural_mass: float
+    section_radius_of_gyration: float
+
+
+def cantilever_beam(p: FlexibilityParameters) -> CantileverBeam:
+    """The cantilever's fields of ``p``; ValueError naming those the definition leaves out."""
+    values = {name: getattr(p, name) for name in CantileverBeam._fields}
+    missing = [name for name, value in values.items() if value is None]
+    if missing:
+        raise ValueError(f"cantilever flexibility: {', '.join(missing)} not given")
+    return CantileverBeam(**values)
+
+
+def cantilever_tip_stiffness(p: FlexibilityParameters, length: npt.ArrayLike) -> npt.NDArray[np.float64]:
     """Tip stiffness matrices K (..., 5, 5) for bending lengths ``length`` m; N/m, N, N m/rad.
 
     Signs follow the rotation convention of the joints: a tip force +x makes ry negative
     (the downward beam tangent tilts to +x), a tip force +y makes rx positive.
     """
-    length = np.atleast_1d(np.asarray(length, dtype=float))
-    k = np.zeros(length.shape + (5, 5))
+    beam = cantilever_beam(p)
+    lengths = np.atleast_1d(np.asarray(length, dtype=float))
+    k = np.zeros(lengths.shape + (5, 5))
     for ei, (iu, ir, sign) in (
-        (p.bending_stiffness_fore_aft, (0, 3, 1.0)),
-        (p.bending_stiffness_lateral, (1, 2, -1.0)),
+        (beam.bending_stiffness_fore_aft, (0, 3, 1.0)),
+        (beam.bending_stiffness_lateral, (1, 2, -1.0)),
     ):
-        k[..., iu, iu] = 12.0 * ei / length**3
-        k[..., iu, ir] = k[..., ir, iu] = sign * 6.0 * ei / length**2
-        k[..., ir, ir] = 4.0 * ei / length
-    k[..., 4, 4] = p.torsional_stiffness / length
+        k[..., iu, iu] = 12.0 * ei / lengths**3
+        k[..., iu, ir] = k[..., ir, iu] = sign * 6.0 * ei / lengths**2
+        k[..., ir, ir] = 4.0 * ei / lengths
+    k[..., 4, 4] = beam.torsional_stiffness / lengths
     return k
 
 
-def cantilever_tip_mass(p: FlexibilityParameters, length):
+def cantilever_tip_mass(p: FlexibilityParameters, length: npt.ArrayLike) -> npt.NDArray[np.float64]:
     """Diagonal of the Guyan-condensed consistent mass (..., 5): kg, kg, kg m^2, kg m^2, kg m^2.
 
     Translations ``156/420 m``, bending rotations ``4 L^2/420 m``, torsion ``m r_g^2 / 3``; the
     off-diagonal coupling terms are neglected.
     """
-    length = np.atleast_1d(np.asarray(length, dtype=float))
-    m = p.structural_mass
-    mass = np.empty(length.shape + (5,))
+    beam = cantilever_beam(p)
+    lengths = np.atleast_1d(np.asarray(length, dtype=float))
+    m = beam.structural_mass
+    mass = np.empty(lengths.shape + (5,))
     mass[..., 0:2] = 156.0 / 420.0 * m
-    mass[..., 2:4] = (4.0 * length**2 / 420.0 * m)[..., None]
-    mass[..., 4] = m * p.section_radius_of_gyration**2 / 3.0
+    mass[..., 2:4] = (4.0 * lengths**2 / 420.0 * m)[..., None]
+    mass[..., 4] = m * beam.section_radius_of_gyration**2 / 3.0
     return mass
 
 
@@ -76,7 +100,7 @@ def natural_frequencies(mass: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
     return np.sqrt(np.clip(eigh(stiffness, mass, eigvals_only=True), 0.0, None))
 
 
-def _resample(stations: np.ndarray, matrices, grid: np.ndarray) -> np.ndarray:
+def _resample(stations: np.ndarray, matrices: npt.ArrayLike, grid: np.ndarray) -> np.ndarray:
     """(stations, 5, 5) matrices linear in stroke onto ``grid`` (held beyond the end stations)."""
     table = np.asarray(matrices, dtype=float).reshape(len(stations), 25)
     return np.array([np.interp(grid, stations, column) for column in table.T]).T.reshape(grid.size, 5, 5)

@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from models.flight_data.parameters import G0
-from models.gear.definition import GearDefinition, GearParameters
+from models.gear.definition import FlexibilityParameters, GearDefinition, GearParameters
 from models.gear.flexibility import cantilever_tip_mass
 
 
@@ -75,7 +75,7 @@ def _add_gear(model: pin.Model, parent: int, trunnion: np.ndarray, gear: GearPar
             axle = model.addJoint(axle, joint, pin.SE3.Identity(), f"{gear.name}/flex_{label}")
             if flex_q is None:
                 flex_q, flex_v = model.joints[axle].idx_q, model.joints[axle].idx_v
-        model.appendBodyToJoint(tube, condensed_strut_inertia(gear), pin.SE3.Identity())
+        model.appendBodyToJoint(tube, condensed_strut_inertia(gear, gear.flexibility), pin.SE3.Identity())
     # the sliding tube carries the axle: it strokes and deflects with it (on the joint before the torsion
     # joint, so the wrench into the last joint's subtree stays the load of the wheels alone)
     model.appendBodyToJoint(tube, pin.Inertia.FromSphere(gear.sliding_mass, 0.15), pin.SE3.Identity())
@@ -106,12 +106,11 @@ def _add_gear(model: pin.Model, parent: int, trunnion: np.ndarray, gear: GearPar
     )
 
 
-def condensed_strut_inertia(gear: GearParameters) -> pin.Inertia:
+def condensed_strut_inertia(gear: GearParameters, p: FlexibilityParameters) -> pin.Inertia:
     """Guyan-condensed strut mass at the axle midpoint, axle axes: the diagonal of
     :func:`models.gear.flexibility.cantilever_tip_mass` at the extended length, or of the first station of
     an FE mass table (translational mass the mean of M_ux and M_uy). Not kept: the stroke dependence of the
-    rotational terms and the off-diagonal (coupling) terms."""
-    p = gear.flexibility
+    rotational terms and the off-diagonal (coupling) terms. ``p``: the gear's flexibility."""
     if p.mass_table:
         diagonal = np.diag(np.asarray(p.mass_table[0], dtype=float))
         mass = np.array([0.5 * (diagonal[0] + diagonal[1]), 0.0, *diagonal[2:]])
@@ -125,7 +124,7 @@ def condensed_strut_inertia(gear: GearParameters) -> pin.Inertia:
 def gear_mass(gear: GearParameters) -> float:
     """Mass of the moving gear parts modelled as bodies (sliding tube, condensed strut mass of a
     flexible gear, 1-4 wheels), kg: what hangs below the strut joint."""
-    condensed = condensed_strut_inertia(gear).mass if gear.flexibility is not None else 0.0
+    condensed = condensed_strut_inertia(gear, gear.flexibility).mass if gear.flexibility is not None else 0.0
     return gear.sliding_mass + condensed + len(gear.wheel_positions) * gear.wheel.mass
 
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 LandingKind = Literal["level", "one_gear", "side_load", "rebound"]
 
@@ -43,12 +43,12 @@ class LandingScenario:
     seed: int = 0
     extra: dict[str, float] = field(default_factory=dict)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """Plain-JSON form."""
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, data: dict) -> LandingScenario:
+    def from_dict(cls, data: dict[str, Any]) -> LandingScenario:
         """Inverse of :meth:`to_dict`."""
         return cls(**data)
 
@@ -59,10 +59,10 @@ MAXIMUM_LANDING_WEIGHT = 64_500.0
 LIMIT_SINK_SPEED = 3.05
 
 
-def limit_landing(**changes: object) -> LandingScenario:
+def limit_landing(**changes: Any) -> LandingScenario:
     """CS 25.473 limit landing: 3.05 m/s sink at the maximum landing weight, wings level, 6° pitch,
     60 m/s, lift = weight throughout (CS 25.473(d)); ``changes`` override any field."""
-    fields: dict[str, object] = dict(
+    fields: dict[str, Any] = dict(
         kind="level",
         mass=MAXIMUM_LANDING_WEIGHT,
         cg_mac=0.25,
@@ -74,4 +74,4 @@ def limit_landing(**changes: object) -> LandingScenario:
         lift_ratio_initial=1.0,
         lift_ratio_final=1.0,
     )
-    return LandingScenario(**{**fields, **changes})  # type: ignore[arg-type]
+    return LandingScenario.from_dict({**fields, **changes})

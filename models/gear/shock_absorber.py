@@ -8,32 +8,66 @@ from __future__ import annotations
 
 import math
 import warnings
+from typing import NamedTuple
 
 import numpy as np
+import numpy.typing as npt
 
 from models.gear.definition import ShockAbsorberParameters
 
 
-def polytropic_spring_force(p: ShockAbsorberParameters, stroke, temperature: float):
+class PhysicalStrut(NamedTuple):
+    """The gas and oil fields of a ``"physical"`` :class:`ShockAbsorberParameters`, all given (SI units)."""
+
+    piston_area: float
+    gas_pressure_extended: float
+    gas_volume_extended: float
+    polytropic_exponent: float
+    reference_temperature: float
+    atmospheric_pressure: float
+    oil_density: float
+    hydraulic_area: float
+    discharge_coefficient: float
+
+
+def physical_strut(p: ShockAbsorberParameters) -> PhysicalStrut:
+    """The physical strut's fields of ``p``; ValueError naming those the definition leaves out."""
+    values = {name: getattr(p, name) for name in PhysicalStrut._fields}
+    missing = [name for name, value in values.items() if value is None]
+    if missing:
+        raise ValueError(f"physical shock absorber: {', '.join(missing)} not given")
+    return PhysicalStrut(**values)
+
+
+def polytropic_spring_force(
+    p: ShockAbsorberParameters, stroke: npt.ArrayLike, temperature: float | npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]:
     """Gas-spring force ``(p0 T/T_ref (V0/(V0 - A s))^n - p_atm) A``, N; stroke m, temperature K."""
-    p0 = p.gas_pressure_extended * temperature / p.reference_temperature
-    volume_ratio = p.gas_volume_extended / (p.gas_volume_extended - p.piston_area * np.asarray(stroke))
-    return (p0 * volume_ratio**p.polytropic_exponent - p.atmospheric_pressure) * p.piston_area
+    g = physical_strut(p)
+    p0 = g.gas_pressure_extended * temperature / g.reference_temperature
+    volume_ratio = g.gas_volume_extended / (g.gas_volume_extended - g.piston_area * np.asarray(stroke))
+    return (p0 * volume_ratio**g.polytropic_exponent - g.atmospheric_pressure) * g.piston_area
 
 
-def stroke_at_spring_force(p: ShockAbsorberParameters, force, temperature: float):
+def stroke_at_spring_force(
+    p: ShockAbsorberParameters, force: npt.ArrayLike, temperature: float
+) -> npt.NDArray[np.float64]:
     """Inverse of :func:`polytropic_spring_force`: stroke at which the gas spring carries ``force`` N, m."""
-    p0 = p.gas_pressure_extended * temperature / p.reference_temperature
-    pressure_ratio = (np.asarray(force) / p.piston_area + p.atmospheric_pressure) / p0
-    return p.gas_volume_extended / p.piston_area * (1.0 - pressure_ratio ** (-1.0 / p.polytropic_exponent))
+    g = physical_strut(p)
+    p0 = g.gas_pressure_extended * temperature / g.reference_temperature
+    pressure_ratio = (np.asarray(force) / g.piston_area + g.atmospheric_pressure) / p0
+    return g.gas_volume_extended / g.piston_area * (1.0 - pressure_ratio ** (-1.0 / g.polytropic_exponent))
 
 
-def orifice_damping_coefficient(p: ShockAbsorberParameters, orifice_area):
+def orifice_damping_coefficient(p: ShockAbsorberParameters, orifice_area: npt.ArrayLike) -> npt.NDArray[np.float64]:
     """Quadratic damping coefficient ``rho A_h^3 / (2 (C_d A_o)^2)``, N s^2/m^2."""
-    return p.oil_density * p.hydraulic_area**3 / (2.0 * (p.discharge_coefficient * np.asarray(orifice_area)) ** 2)
+    g = physical_strut(p)
+    return g.oil_density * g.hydraulic_area**3 / (2.0 * (g.discharge_coefficient * np.asarray(orifice_area)) ** 2)
 
 
-def bearing_reactions(p: ShockAbsorberParameters, stroke: float, fx: float, fy: float, mx: float, my: float):
+def bearing_reactions(
+    p: ShockAbsorberParameters, stroke: float, fx: float, fy: float, mx: float, my: float
+) -> tuple[float, float]:
     """Upper and lower bearing normal loads (N) of the sliding tube under the axle wrench (Currey, ch. 5).
 
     ``fx, fy`` N, ``mx, my`` N m: load the axle applies to the sliding tube at the axle midpoint, gear axes
@@ -48,7 +82,7 @@ def bearing_reactions(p: ShockAbsorberParameters, stroke: float, fx: float, fy: 
     return math.hypot(upper_x, upper_y), math.hypot(fx + upper_x, fy + upper_y)
 
 
-def _extrapolated(grid: np.ndarray, stations, values) -> np.ndarray:
+def _extrapolated(grid: np.ndarray, stations: npt.ArrayLike, values: npt.ArrayLike) -> np.ndarray:
     """Table ``values`` at ``stations`` on ``grid``: linear between stations, linearly extrapolated beyond."""
     x, y = np.asarray(stations, dtype=float), np.asarray(values, dtype=float)
     out = np.interp(grid, x, y)
@@ -74,12 +108,12 @@ def gas_spring_at_temperature(temperature_grid: np.ndarray, table: np.ndarray, t
     return table[:, k[0]] + weight * (table[:, k[1]] - table[:, k[0]])
 
 
-def _coefficients(stations, values, grid: np.ndarray) -> np.ndarray:
+def _coefficients(stations: npt.ArrayLike, values: npt.ArrayLike, grid: np.ndarray) -> np.ndarray:
     """Coefficient table on ``grid``: constant for one station, else linear in stroke (held beyond the ends)."""
-    values = np.asarray(values, dtype=float)
-    if values.size == 1:
-        return np.full(grid.size, float(values[0]))
-    return np.interp(grid, np.asarray(stations, dtype=float), values)
+    table = np.asarray(values, dtype=float)
+    if table.size == 1:
+        return np.full(grid.size, float(table[0]))
+    return np.interp(grid, np.asarray(stations, dtype=float), table)
 
 
 class ShockAbsorber:
@@ -113,8 +147,10 @@ class ShockAbsorber:
         elif p.model == "tabulated":
             if p.spring_table_force:
                 self.spring_force_table = _extrapolated(grid, p.spring_table_stroke, p.spring_table_force)
-            else:
+            elif p.spring_preload is not None and p.spring_stiffness is not None:
                 self.spring_force_table = p.spring_preload + p.spring_stiffness * grid
+            else:
+                raise ValueError("tabulated shock absorber: spring_table_force, or spring_preload and spring_stiffness")
             self.compression_coefficient = _coefficients(p.damping_table_stroke, p.compression_damping, grid)
             self.recoil_coefficient = _coefficients(p.damping_table_stroke, p.rebound_damping, grid)
             self.damping_exponent = {"linear": 1, "square": 2}[p.damping_law]

@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from models.gear.definition import TyreParameters
 
@@ -39,13 +40,17 @@ class TyreArrays:
         return cls(**{name: np.array([getattr(t, name) for t in tyres]) for name in cls.__dataclass_fields__})
 
 
-def vertical_force(t: TyreArrays, deflection, deflection_rate):
+def vertical_force(
+    t: TyreArrays, deflection: npt.NDArray[np.float64], deflection_rate: npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]:
     """Normal force ``max(0, k d + c d')`` where in contact, N (>= 0, no adhesion)."""
     force = t.vertical_stiffness * deflection + t.vertical_damping * deflection_rate
     return np.where(deflection > 0.0, np.maximum(force, 0.0), 0.0)
 
 
-def friction_limit(t: TyreArrays, normal_force, kappa, alpha):
+def friction_limit(
+    t: TyreArrays, normal_force: npt.NDArray[np.float64], kappa: npt.NDArray[np.float64], alpha: npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]:
     """Friction limit ``U Fz``, N: ``U`` from ``friction_static`` down to ``friction_sliding`` with the
     combined slip ``min(1, sqrt(kappa^2 + tan^2 alpha))``."""
     tan_alpha = np.tan(alpha)
@@ -53,7 +58,9 @@ def friction_limit(t: TyreArrays, normal_force, kappa, alpha):
     return (t.friction_static - (t.friction_static - t.friction_sliding) * combined_slip) * normal_force
 
 
-def fiala_forces(t: TyreArrays, normal_force, kappa, alpha):
+def fiala_forces(
+    t: TyreArrays, normal_force: npt.NDArray[np.float64], kappa: npt.NDArray[np.float64], alpha: npt.NDArray[np.float64]
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     """Longitudinal force Fx, lateral force Fy, aligning moment Mz (Fiala), N and N m.
 
     ``U`` falls from ``friction_static`` to ``friction_sliding`` with the combined slip
@@ -82,6 +89,12 @@ def fiala_forces(t: TyreArrays, normal_force, kappa, alpha):
     return fx * scale, fy * scale, mz * scale
 
 
-def rolling_resistance_moment(t: TyreArrays, normal_force, loaded_radius, spin_rate, spin_scale: float = 1.0):
+def rolling_resistance_moment(
+    t: TyreArrays,
+    normal_force: npt.NDArray[np.float64],
+    loaded_radius: npt.NDArray[np.float64],
+    spin_rate: npt.NDArray[np.float64],
+    spin_scale: float = 1.0,
+) -> npt.NDArray[np.float64]:
     """Moment about the wheel axis opposing rotation, ``-f_rr Fz R tanh(omega / omega_eps)``, N m."""
     return -t.rolling_resistance * normal_force * loaded_radius * np.tanh(spin_rate / spin_scale)

@@ -72,7 +72,7 @@ def draw_scenario(
     values = {key: table[key].draw(rng) for key in sorted(table)}
     for key, field_name in _DEGREE_FIELDS.items():
         values[field_name] = float(np.deg2rad(values.pop(key)))
-    return LandingScenario(kind=kind, runway=runway, seed=int(rng.integers(2**32)), **values)  # type: ignore[arg-type]
+    return LandingScenario.from_dict({"kind": kind, "runway": runway, "seed": int(rng.integers(2**32)), **values})
 
 
 def draw_scenarios(

@@ -22,14 +22,20 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 from numba import njit
 
 from models.flight_data.parameters import G0
 from models.gear.definition import ControllerParameters
 
+#: float64 arrays the compiled kernels take (numba reads no annotations; these are for mypy)
+Floats = npt.NDArray[np.float64]
+
 
 @njit(cache=True)
-def lift_ratio(ratio_initial: float, ratio_final: float, delay: float, duration: float, time: float, contact_time):
+def lift_ratio(
+    ratio_initial: float, ratio_final: float, delay: float, duration: float, time: float, contact_time: float
+) -> float:
     """Scheduled lift / weight at ``time`` s; ``contact_time`` NaN before first contact."""
     if math.isnan(contact_time):
         return ratio_initial
@@ -56,7 +62,7 @@ class LiftSchedule:
 
 
 @njit(cache=True)
-def pitch_and_flight_path(rotation, velocity_world) -> tuple[float, float]:
+def pitch_and_flight_path(rotation: Floats, velocity_world: Floats) -> tuple[float, float]:
     """Pitch angle of the body x axis and flight-path angle of ``velocity_world`` (W, m/s), rad."""
     pitch = math.asin(min(max(rotation[2, 0], -1.0), 1.0))
     gamma = math.atan2(velocity_world[2], math.hypot(velocity_world[0], velocity_world[1]))
@@ -64,7 +70,7 @@ def pitch_and_flight_path(rotation, velocity_world) -> tuple[float, float]:
 
 
 @njit(cache=True)
-def log3(rotation) -> np.ndarray:
+def log3(rotation: Floats) -> Floats:
     """Rotation vector (3,) of a rotation matrix (angle < pi), rad; as ``pinocchio.log3``."""
     cos_angle = min(max(0.5 * (rotation[0, 0] + rotation[1, 1] + rotation[2, 2] - 1.0), -1.0), 1.0)
     angle = math.acos(cos_angle)
@@ -90,9 +96,10 @@ _PACKED = (
 
 @njit(cache=True)
 def base_wrench_kernel(
-    scalars, stiffness, damping, ground_fraction, gains, target_rotation, target_velocity, rotation, v_base, time,
-    contact_time, wrench,
-):  # fmt: skip
+    scalars: Floats, stiffness: Floats, damping: Floats, ground_fraction: Floats, gains: Floats,
+    target_rotation: Floats, target_velocity: Floats, rotation: Floats, v_base: Floats, time: float,
+    contact_time: float, wrench: Floats,
+) -> None:  # fmt: skip
     """Compiled :meth:`AirframeController.base_wrench` (``scalars`` laid out as ``_PACKED``)."""
     mass, weight = scalars[0], scalars[1]
     on_ground = not math.isnan(contact_time)

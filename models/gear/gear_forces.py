@@ -48,6 +48,8 @@ def tip_mass_matrix(gear_model: LandingGearModel, name: str) -> np.ndarray:
     coordinates, wheels free to spin (Schur complement of the wheel coordinates), from ``crba`` at rest."""
     model = gear_model.model
     index = gear_model.gears[name]
+    if index.flex_v is None:
+        raise ValueError(f"gear {name} is rigid: it has no flexibility coordinates")
     mass = pin.crba(model, model.createData(), pin.neutral(model))
     mass = np.triu(mass) + np.triu(mass, 1).T
     flex = np.arange(index.flex_v, index.flex_v + 5)
@@ -308,7 +310,7 @@ class GearForces:
         ``K u + C u'`` (flexible gears) or the tyre wrench about the axle (rigid gears)."""
         for g, (name, index) in enumerate(self.gear_model.gears.items()):
             stroke, stroke_rate = q[index.strut_q], v[index.strut_v]
-            if index.flex_v is None:
+            if index.flex_q is None or index.flex_v is None:  # both or neither
                 fx, fy, _, mx, my, _ = self._rigid_axle_wrench(name)
             else:
                 k, c = self.flexibilities[name].matrices(stroke)

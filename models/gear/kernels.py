@@ -16,9 +16,18 @@ from __future__ import annotations
 
 import ctypes
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 from numba import njit
+
+if TYPE_CHECKING:
+    import pinocchio as pin
+
+#: float64 arrays the compiled kernels take (numba reads no annotations; these are for mypy)
+Floats = npt.NDArray[np.float64]
+Indices = npt.NDArray[np.int64]
 
 #: per-wheel tyre parameters, columns of ``wheel_params``
 TYRE_COLUMNS = (
@@ -63,7 +72,7 @@ def _alias(address: int, rows: int, columns: int) -> np.ndarray:
     return np.ctypeslib.as_array((ctypes.c_double * (rows * columns)).from_address(address)).reshape(rows, columns)
 
 
-def se3_array(placements, count: int) -> np.ndarray:
+def se3_array(placements: pin.StdVec_SE3, count: int) -> np.ndarray:
     """(count, 12) array aliasing a ``StdVec_SE3``: rotation column-major (9), translation (3).
 
     Valid while the owning ``pinocchio.Data`` lives (the vector is never resized)."""
@@ -73,7 +82,7 @@ def se3_array(placements, count: int) -> np.ndarray:
     return _alias(first, count, 12)
 
 
-def spatial_array(vectors, count: int) -> np.ndarray:
+def spatial_array(vectors: pin.StdVec_Motion | pin.StdVec_Force, count: int) -> np.ndarray:
     """(count, 6) array aliasing a ``StdVec_Motion`` or ``StdVec_Force`` ([linear, angular])."""
     first = vectors[0].vector.ctypes.data
     if count > 1 and vectors[1].vector.ctypes.data - first != 48:
@@ -91,7 +100,7 @@ def _sign(x: float) -> float:
 
 
 @njit(cache=True)
-def fiala(tyre, normal_force: float, kappa: float, alpha: float):
+def fiala(tyre: Floats, normal_force: float, kappa: float, alpha: float) -> tuple[float, float, float]:
     """Fiala (Fx, Fy, Mz) of one tyre (``tyre``: ``TYRE_COLUMNS``) on the friction circle; as
     ``models.gear.tyre.fiala_forces``."""
     cs, ca = tyre[4], tyre[5] + tyre[12] * normal_force
@@ -116,7 +125,7 @@ def fiala(tyre, normal_force: float, kappa: float, alpha: float):
 
 
 @njit(cache=True)
-def friction_limit(tyre, normal_force: float, kappa: float, alpha: float) -> float:
+def friction_limit(tyre: Floats, normal_force: float, kappa: float, alpha: float) -> float:
     """Friction limit ``U Fz`` of one tyre, N; as ``models.gear.tyre.friction_limit``."""
     tan_alpha = math.tan(alpha)
     combined = min(1.0, math.sqrt(kappa * kappa + tan_alpha * tan_alpha))
@@ -124,7 +133,7 @@ def friction_limit(tyre, normal_force: float, kappa: float, alpha: float) -> flo
 
 
 @njit(cache=True, inline="always")
-def _lookup(table, spacing: float, upper: float, x: float) -> float:
+def _lookup(table: Floats, spacing: float, upper: float, x: float) -> float:
     """Linear interpolation on the uniform grid ``k spacing`` of ``table``, held beyond 0 and ``upper``."""
     position = min(max(x, 0.0), upper) / spacing
     i = min(int(position), table.shape[0] - 2)
@@ -134,8 +143,9 @@ def _lookup(table, spacing: float, upper: float, x: float) -> float:
 
 @njit(cache=True)
 def tyre_contact(
-    placements, velocities, fext, wheel_joint, wheel_params, runway, force_lag, lag_input, step, wheel_out
-):
+    placements: Floats, velocities: Floats, fext: Floats, wheel_joint: Indices, wheel_params: Floats, runway: Floats,
+    force_lag: Floats, lag_input: Floats, step: float, wheel_out: Floats,
+) -> None:  # fmt: skip
     """Tyre forces of every wheel (W frame, at the contact points) and their wrenches into ``fext``.
 
     ``runway``: (3, m) distance, elevation, nodal slope; m = 0 for the even runway. Tyre relaxation:
@@ -255,7 +265,10 @@ def relaxed(lagged: float, previous: float, current: float, speed: float, length
 
 
 @njit(cache=True)
-def strut_force(g, spring, compression, recoil, stroke: float, stroke_rate: float, fx, fy, mx, my):
+def strut_force(
+    g: Floats, spring: Floats, compression: Floats, recoil: Floats, stroke: float, stroke_rate: float,
+    fx: float, fy: float, mx: float, my: float,
+) -> tuple[float, float]:  # fmt: skip
     """Strut force ``F_SA`` (eq. 9) of gear parameters ``g`` (``STRUT_COLUMNS``) under the axle wrench
     ``fx, fy, mx, my`` on the sliding tube, N, and its derivative with respect to the stroke rate (axle
     wrench held), N s/m; as ``ShockAbsorber.force`` and ``ShockAbsorber.stroke_rate_derivative``."""
@@ -291,9 +304,10 @@ def strut_force(g, spring, compression, recoil, stroke: float, stroke_rate: floa
 
 @njit(cache=True)
 def gear_generalized_forces(
-    q, v, tau, placements, gear_index, gear_params, spring, compression, recoil, flex_table, wheel_gear, wheel_out,
-    strut_out, implicit,
-):  # fmt: skip
+    q: Floats, v: Floats, tau: Floats, placements: Floats, gear_index: Indices, gear_params: Floats, spring: Floats,
+    compression: Floats, recoil: Floats, flex_table: Floats, wheel_gear: Indices, wheel_out: Floats, strut_out: Floats,
+    implicit: tuple[float, Floats, Floats],
+) -> None:  # fmt: skip
     """Strut force and flexibility forces ``-(K u + C u')`` into ``tau`` (``flex_table`` (gears, n, 5, 10) [K | C]);
     ``strut_out`` (gears, 2): ``F_SA`` N and ``dF_SA/dv`` N s/m.
 
@@ -352,9 +366,11 @@ def gear_generalized_forces(
 
 @njit(cache=True)
 def gear_forces(
-    q, v, tau, placements, velocities, fext, wheel_joint, wheel_params, runway, force_lag, lag_input, step,
-    wheel_out, gear_index, gear_params, spring, compression, recoil, flex_table, wheel_gear, strut_out, implicit,
-):  # fmt: skip
+    q: Floats, v: Floats, tau: Floats, placements: Floats, velocities: Floats, fext: Floats, wheel_joint: Indices,
+    wheel_params: Floats, runway: Floats, force_lag: Floats, lag_input: Floats, step: float, wheel_out: Floats,
+    gear_index: Indices, gear_params: Floats, spring: Floats, compression: Floats, recoil: Floats, flex_table: Floats,
+    wheel_gear: Indices, strut_out: Floats, implicit: tuple[float, Floats, Floats],
+) -> None:  # fmt: skip
     """One compiled gear-force evaluation: :func:`tyre_contact`, then ``tau`` zeroed and
     :func:`gear_generalized_forces` (one dispatch from Python instead of two)."""
     tyre_contact(placements, velocities, fext, wheel_joint, wheel_params, runway, force_lag, lag_input, step, wheel_out)

@@ -107,7 +107,7 @@ class Published:
     aero_reference_in: np.ndarray
     inertia_slug_ft2: np.ndarray  # ixx, iyy, izz
     empty_weight_lb: float
-    gears: dict[str, dict]  # position -> contact values (location in, spring lbf/ft, damping lbf s/ft, ...)
+    gears: dict[str, dict]  # position -> contact values (location in, spring lbf/ft, damping SI, law, friction)
 
 
 def published() -> Published:
@@ -123,18 +123,24 @@ def published() -> Published:
             continue
         if contact.get("type") != "BOGEY":
             raise ValueError(f"{contact.get('name')}: BOGEY contact expected")
-        damping = contact.find("damping_coeff")
-        assert damping is not None
+        laws = {
+            tag: "square" if node.get("type") == "SQUARE" else "linear"
+            for tag in ("damping_coeff", "damping_coeff_rebound")
+            if (node := contact.find(tag)) is not None
+        }
+        if len(set(laws.values())) != 1:  # the X-15's skids: square compression, linear rebound
+            raise ValueError(f"{contact.get('name')}: one damping law for compression and rebound expected")
+        law = laws["damping_coeff"]
+        # SI per XML unit: lbf s/ft (linear), lbf s^2/ft^2 (square)
+        si = LBF / FT if law == "linear" else LBF / FT**2
+        rebound = "damping_coeff_rebound" if "damping_coeff_rebound" in laws else "damping_coeff"
         gears[position] = {
             "location_in": _location(contact),
             "spring_lbf_ft": _value(contact, "spring_coeff"),
-            "damping_lbf_s_ft": _value(contact, "damping_coeff"),
-            "rebound_lbf_s_ft": _value(contact, "damping_coeff_rebound")
-            if contact.find("damping_coeff_rebound") is not None
-            else _value(contact, "damping_coeff"),
-            "damping_law": "square" if damping.get("type") == "SQUARE" else "linear",
+            "compression_damping_si": _value(contact, "damping_coeff") * si,
+            "rebound_damping_si": _value(contact, rebound) * si,
+            "damping_law": law,
             "static_friction": _value(contact, "static_friction"),
-            "dynamic_friction": _value(contact, "dynamic_friction"),
             "rolling_friction": _value(contact, "rolling_friction"),
         }
     return Published(
@@ -211,8 +217,8 @@ def _gear_object(values: dict, dat: Datum) -> dict:
             "spring_stiffness": values["spring_lbf_ft"] * LBF / FT,
             "damping_law": values["damping_law"],
             "damping_table_stroke": [0.0],
-            "compression_damping": [values["damping_lbf_s_ft"] * LBF / FT],
-            "rebound_damping": [values["rebound_lbf_s_ft"] * LBF / FT],
+            "compression_damping": [values["compression_damping_si"]],
+            "rebound_damping": [values["rebound_damping_si"]],
             "bearing_friction": 0.0,
             "bearing_separation_extended": 0.5,
             "sliding_length_extended": 0.5,
@@ -278,7 +284,8 @@ def aircraft_definition_document(values: Published | None = None) -> dict:
             "*.tyre.cornering_stiffness_per_load": "[N/rad per N] JSBSim's side-force slope at zero slip, D B C = "
             "static_friction x 0.06 x 2.8 per degree (FGLGear's default Pacejka coefficients), times the load as in "
             "JSBSim; no constant part.",
-            "*.tyre.friction_static": "737.xml static_friction (JSBSim's side-force peak); sliding = static.",
+            "*.tyre.friction_static": "737.xml static_friction (JSBSim's side-force peak); sliding = static "
+            "(FGLGear uses dynamic_friction for STRUCTURE contacts only).",
             "*.tyre.rolling_resistance": "737.xml rolling_friction.",
             "point_contact": "wheel radius, tyre stiffness and damping, wheel and sliding masses, spin inertia, slip "
             f"stiffness chosen for a point contact at the 0.5 ms step: {json.dumps(POINT_CONTACT)}.",

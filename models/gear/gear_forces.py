@@ -227,7 +227,11 @@ class GearForces:
         rolling = np.minimum(1.0, np.abs(vx) / SLIP_SPEED_FLOOR)
         fy = fy - np.where(loaded, t.camber_stiffness * camber * rolling, 0.0)  # camber thrust toward the lean
         # Mz lags with the lateral relaxation length (Pacejka 2012 sec. 7.2: both from the lagged side slip)
-        lengths = (t.longitudinal_relaxation_length, t.lateral_relaxation_length, t.lateral_relaxation_length)
+        lengths: tuple[np.ndarray, ...] = (
+            t.longitudinal_relaxation_length,
+            t.lateral_relaxation_length,
+            t.lateral_relaxation_length,
+        )
         if self._pending_step < 0.0:  # never advanced: steady tyre
             lengths = tuple(np.zeros_like(length) for length in lengths)
         lagged_forces = []

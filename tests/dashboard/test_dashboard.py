@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from tests.e2e.conftest import dispatch_to_test_broker, start_worker  # noqa: F401  (fixtures)
-from tests.e2e.helpers import upload, wait_for_flight
+from tests.e2e.helpers import MAIN_GEAR, aircraft_with_main_gears, upload, wait_for_flight
 from tests.live_server import live_server
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -27,7 +27,6 @@ CHROMIUM_FLAGS = [
     "--disable-component-update",
     "--disable-sync",
 ]
-MAIN_GEAR = ("MLG-L", "MLG-R")
 PROCESS_TIMEOUT_S = 180.0
 
 
@@ -44,23 +43,8 @@ def synth_files(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
 @pytest.fixture
 def processed_fleet(client, tenant, start_worker, synth_files) -> dict:  # type: ignore[no-untyped-def]  # noqa: F811
     """Aircraft D-AGLA with both main-gear struts installed, its flights uploaded and processed by a worker."""
-    h = tenant.headers
-    body = {"registration": "D-AGLA", "msn": "5012", "aircraft_type": "A320-214"}
-    ids: dict = {"aircraft": client.post("/v1/aircraft", json=body, headers=h).raise_for_status().json()["id"]}
-    for position in MAIN_GEAR:
-        component = {"part_number": "201587001", "serial_number": f"SN-{position}", "life_limit_cycles": 60000}
-        if position == "MLG-L":  # inducted used: its cycles before monitoring are charged an imputed damage
-            component["cycles_since_new_at_induction"] = 5000
-        ids[position] = client.post("/v1/components", json=component, headers=h).raise_for_status().json()["id"]
-        entry = {
-            "event": "install",
-            "aircraft_id": ids["aircraft"],
-            "position": position,
-            "performed_at": "2025-12-01T08:00:00+00:00",
-            "aircraft_cycles": 0,
-            "reason": "new aircraft delivery",
-        }
-        client.post(f"/v1/components/{ids[position]}/log-card", json=entry, headers=h).raise_for_status()
+    # MLG-L inducted used: its cycles before monitoring are charged an imputed damage
+    ids: dict = aircraft_with_main_gears(client, tenant, cycles_at_induction={"MLG-L": 5000})
     ids["flights"] = [upload(client, tenant, ids["aircraft"], path).json()["flight_id"] for path in synth_files]
     worker = start_worker()
     for flight_id in ids["flights"]:

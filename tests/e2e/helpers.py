@@ -1,15 +1,47 @@
-"""Service-test helpers: small QAR records, upload and wait for processing through the API."""
+"""Service-test helpers: a fleet, small QAR records, upload and wait for processing through the API."""
 
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import httpx
 import numpy as np
 
 from models.flight_data import FlightData, Parameter, write_hdf5
+
+if TYPE_CHECKING:
+    from tests.conftest import Tenant
+
+MAIN_GEAR = ("MLG-L", "MLG-R")
+
+
+def aircraft_with_main_gears(
+    client: httpx.Client, tenant: Tenant, cycles_at_induction: Mapping[str, int] | None = None
+) -> dict[str, int]:
+    """Aircraft D-AGLA with a strut (S/N ``SN-<position>``) installed at each main gear on 2025-12-01, at 0
+    aircraft cycles, before any flight; ``cycles_at_induction`` gives a strut's CSN when it entered the fleet.
+    Returns the ids by ``"aircraft"`` and position."""
+    h = tenant.headers
+    body = {"registration": "D-AGLA", "msn": "5012", "aircraft_type": "A320-214"}
+    ids = {"aircraft": client.post("/v1/aircraft", json=body, headers=h).raise_for_status().json()["id"]}
+    for position in MAIN_GEAR:
+        component = {"part_number": "201587001", "serial_number": f"SN-{position}", "life_limit_cycles": 60000}
+        if cycles_at_induction and position in cycles_at_induction:
+            component["cycles_since_new_at_induction"] = cycles_at_induction[position]
+        ids[position] = client.post("/v1/components", json=component, headers=h).raise_for_status().json()["id"]
+        entry = {
+            "event": "install",
+            "aircraft_id": ids["aircraft"],
+            "position": position,
+            "performed_at": "2025-12-01T08:00:00+00:00",
+            "aircraft_cycles": 0,
+            "reason": "new aircraft delivery",
+        }
+        client.post(f"/v1/components/{ids[position]}/log-card", json=entry, headers=h).raise_for_status()
+    return ids
 
 
 def qar_file(directory: Path, seconds: int = 30, seed: int = 0, name: str | None = None) -> Path:

@@ -27,10 +27,9 @@ from models.fatigue import FatigueModel, HotSpotSet, landing_load_history, remai
 from models.flight_data import read_flight_file
 from models.observer import load_aircraft_definition, observe
 from models.synth import generate_dataset
-from tests.e2e.helpers import qar_file, upload, wait_for_flight
+from tests.e2e.helpers import MAIN_GEAR, aircraft_with_main_gears, qar_file, upload, wait_for_flight
 
 UNREACHABLE_BROKER = "redis://127.0.0.1:1/0"
-MAIN_GEAR = ("MLG-L", "MLG-R")
 OBSERVE_TIMEOUT_S = 120.0  # a flight costs seconds of observer CPU on a shared machine
 
 
@@ -72,21 +71,7 @@ def offline_fatigue(flights: SynthFlights, paths: list[Path], position: str) -> 
 @pytest.fixture
 def fleet(client, tenant) -> dict[str, int]:  # type: ignore[no-untyped-def]
     """Aircraft D-AGLA with a main-gear strut installed at each main gear before the first flight."""
-    h = tenant.headers
-    body = {"registration": "D-AGLA", "msn": "5012", "aircraft_type": "A320-214"}
-    ids = {"aircraft": client.post("/v1/aircraft", json=body, headers=h).raise_for_status().json()["id"]}
-    for position in MAIN_GEAR:
-        component = {"part_number": "201-MLG", "serial_number": f"SN-{position}", "life_limit_cycles": 60000}
-        ids[position] = client.post("/v1/components", json=component, headers=h).raise_for_status().json()["id"]
-        entry = {
-            "event": "install",
-            "aircraft_id": ids["aircraft"],
-            "position": position,
-            "performed_at": "2025-12-01T08:00:00+00:00",
-            "aircraft_cycles": 0,
-        }
-        client.post(f"/v1/components/{ids[position]}/log-card", json=entry, headers=h).raise_for_status()
-    return ids
+    return aircraft_with_main_gears(client, tenant)
 
 
 def fatigue_of(client, tenant, component_id: int) -> dict:  # type: ignore[no-untyped-def]

@@ -23,6 +23,7 @@ from functools import lru_cache
 
 import numpy as np
 import pinocchio as pin
+from numba import njit
 
 from models.gear import GearDynamics, GearForces, Runway, build_aircraft_model
 from models.gear.kernels import se3_array, spatial_array
@@ -280,14 +281,12 @@ class ObserverModel:
         q, v, a = q.copy(), v.copy(), np.zeros(model.nv)
         recorder = _Recorder(self, n // stride + 1, lateral)
         for i in range(n):
-            q[:7], v[:6], a[:6] = base_q[i], base_v[i], base_a[i]
+            _prescribed_step(q, v, a, h, base_q, base_v, base_a, i)
             self.gear_forces.advance(h)  # tyre relaxation state to this step (models.gear v1.2)
             self.gear_acceleration(q, v, a)
             if i % stride == 0:
                 pin.rnea(model, data, q, v, a, fext)
                 recorder(start + i * h, side[i])
-            v[6:] += h * a[6:]
-            q[7:] += h * v[6:]
         history = recorder.history()
         if not np.isfinite(history.axle_load).all():
             first = history.time[~np.isfinite(history.axle_load).all(axis=(0, 2))][0] + record_offset
@@ -300,8 +299,8 @@ class ObserverModel:
         model, data = self.model, self.data
         tau, fext = self.gear_forces.evaluate(q, v)
         a[6:] = 0.0
-        rhs = tau[6:] - pin.rnea(model, data, q, v, a, fext)[6:]
-        kernels.cholesky_solve_blocks(pin.crba(model, data, q), self.gear_blocks, rhs, a, self._cholesky)
+        bias = pin.rnea(model, data, q, v, a, fext)
+        _solve_gear_accelerations(pin.crba(model, data, q), self.gear_blocks, tau, bias, a, self._cholesky)
 
     def base_trajectory(
         self,
@@ -338,3 +337,25 @@ class ObserverModel:
         base_v = np.concatenate([velocity_body, omega], axis=1)
         base_a = np.concatenate([accel_body - np.cross(omega, velocity_body), alpha], axis=1)
         return base_q, base_v, base_a, self.mass * accel_world[:, 1]
+
+
+@njit(cache=True)
+def _solve_gear_accelerations(mass, blocks, tau, bias, a, work):
+    """``a[6:]`` from ``M_gg a_g = tau_g - bias_g`` (:func:`models.observer.kernels.cholesky_solve_blocks`); one
+    compiled call for the subtraction and the solve (speed)."""
+    kernels.cholesky_solve_blocks(mass, blocks, tau[6:] - bias[6:], a, work)
+
+
+@njit(cache=True)
+def _prescribed_step(q, v, a, h, base_q, base_v, base_a, i):
+    """Step ``i`` of the prescribed phase: semi-implicit Euler of the gear coordinates from step ``i - 1``
+    (``v_g += h a_g``, ``q_g += h v_g``; none at ``i`` = 0), then the prescribed free-flyer state of step ``i``
+    (one compiled call instead of seven numpy slice operations; speed)."""
+    if i > 0:
+        for k in range(6, v.size):
+            v[k] += h * a[k]
+        for k in range(6, v.size):
+            q[k + 1] += h * v[k]
+    q[:7] = base_q[i]
+    v[:6] = base_v[i]
+    a[:6] = base_a[i]

@@ -64,17 +64,29 @@ def cumulative_trapezoid(values: np.ndarray, t: np.ndarray) -> np.ndarray:
     return np.concatenate([np.zeros_like(values[:1]), np.cumsum(steps, axis=0)])
 
 
-def low_pass(values: np.ndarray, rate: float, cutoff: float) -> np.ndarray:
-    """Zero-phase 2nd-order Butterworth low-pass of ``values`` (n, ...) sampled at ``rate`` Hz along axis 0;
-    unchanged when ``cutoff`` is at or above 0.45 ``rate`` or the series is too short to filter."""
+def low_pass(values: np.ndarray, rate: float, cutoff: float, pad: int | None = None) -> np.ndarray:
+    """Zero-phase 2nd-order Butterworth low-pass of ``values`` (n, ...) sampled at ``rate`` Hz along axis 0
+    (``pad`` samples of odd extension at the ends, at most n - 1; None: scipy's default); unchanged when
+    ``cutoff`` is at or above 0.45 ``rate`` or the series is too short to filter."""
     if cutoff >= 0.45 * rate or values.shape[0] < 16:
         return values
     sos = butter(2, cutoff, fs=rate, output="sos")
-    return sosfiltfilt(sos, values, axis=0)
+    padlen = None if pad is None else min(pad, values.shape[0] - 1)
+    return sosfiltfilt(sos, values, axis=0, padlen=padlen)
+
+
+#: body-rate derivative (angular acceleration) low-passed at this frequency, Hz: rate noise differentiated at
+#: 200 Hz shook the gears (white noise, 8 scenarios: Fy impact P95 17 % -> 11 %, Mz 15 % -> 7 %, Fz 3.1 % -> 0.8 %;
+#: ideal records unchanged; 10 Hz cut into the spin-up pitch response, Fy P95 8 % -> 14 %)
+RATE_DERIVATIVE_CUTOFF = 20.0
 
 
 def _derivative(series: Series) -> Series:
-    return Series(series.name, series.time, np.gradient(series.values, series.time), series.frequency)
+    """Time derivative of ``series`` after :func:`low_pass` at :data:`RATE_DERIVATIVE_CUTOFF` (padded by three
+    filter time constants of odd extension, so the ends keep their trend)."""
+    pad = 3 * int(np.ceil(series.frequency / RATE_DERIVATIVE_CUTOFF))
+    smooth = low_pass(series.values, series.frequency, RATE_DERIVATIVE_CUTOFF, pad)
+    return Series(series.name, series.time, np.gradient(smooth, series.time), series.frequency)
 
 
 #: complementary filter crossover between integrated body rates and recorded attitude, Hz

@@ -11,8 +11,8 @@ from models.gear.result import AXLE_LOAD_COMPONENTS
 
 #: bump when the result changes for the same input (loads, or loads becoming an ObserverError): an
 #: observation stored under another version is not reused. 1.1: an implausible touchdown gross weight
-#: or CG is an ObserverError (1.0 turned it into loads)
-OBSERVER_VERSION = "observer-1.1"
+#: or CG is an ObserverError (1.0 turned it into loads). 1.2: angular acceleration low-passed at 20 Hz
+OBSERVER_VERSION = "observer-1.2"
 
 
 class ObserverError(ValueError):

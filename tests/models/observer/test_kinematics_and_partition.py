@@ -66,7 +66,9 @@ def test_cg_acceleration_recovers_the_rigid_body_motion():
     motion = RecordedMotion(channels_of(t, values), offset)
     inner = slice(10, -10)
     recovered = motion.cg_acceleration(t[inner], motion.attitude(t[inner], 0.0))
-    np.testing.assert_allclose(recovered, accel_cg[inner], atol=2e-4)
+    # the angular acceleration is low-passed at 20 Hz: exact inside, within 60 ms of the ends up to 5 mm/s^2 off
+    np.testing.assert_allclose(recovered[50:-50], accel_cg[inner][50:-50], atol=2e-4)
+    np.testing.assert_allclose(recovered, accel_cg[inner], atol=1e-2)
     derived = RecordedMotion(channels_of(t, {k: v for k, v in values.items() if "Rate" not in k}), offset)
     assert derived.rates_derived
     np.testing.assert_allclose(derived.angular_velocity(t), omega, atol=1e-3)  # 0.06 deg/s, ends included

@@ -224,6 +224,16 @@ class GearDefinition:
         }
 
 
+def given_fields(parameters: object, names: tuple[str, ...], model: str) -> dict[str, Any]:
+    """The fields ``names`` of a parameter record whose ``model`` needs them (optional for the other models);
+    ValueError naming those left out (None)."""
+    values = {name: getattr(parameters, name) for name in names}
+    missing = [name for name, value in values.items() if value is None]
+    if missing:
+        raise ValueError(f"{model}: {', '.join(missing)} not given")
+    return values
+
+
 def _tuples(value: Any) -> Any:
     """JSON lists (nested) as tuples."""
     return tuple(_tuples(v) for v in value) if isinstance(value, list) else value

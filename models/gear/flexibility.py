@@ -28,7 +28,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.linalg import eigh
 
-from models.gear.definition import FlexibilityParameters
+from models.gear.definition import FlexibilityParameters, given_fields
 
 FLEXIBILITY_COORDINATES = ("ux", "uy", "rx", "ry", "rz")
 
@@ -45,11 +45,7 @@ class CantileverBeam(NamedTuple):
 
 def cantilever_beam(p: FlexibilityParameters) -> CantileverBeam:
     """The cantilever's fields of ``p``; ValueError naming those the definition leaves out."""
-    values = {name: getattr(p, name) for name in CantileverBeam._fields}
-    missing = [name for name, value in values.items() if value is None]
-    if missing:
-        raise ValueError(f"cantilever flexibility: {', '.join(missing)} not given")
-    return CantileverBeam(**values)
+    return CantileverBeam(**given_fields(p, CantileverBeam._fields, "cantilever flexibility"))
 
 
 def cantilever_tip_stiffness(p: FlexibilityParameters, length: npt.ArrayLike) -> npt.NDArray[np.float64]:

@@ -13,7 +13,7 @@ from typing import NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from models.gear.definition import ShockAbsorberParameters
+from models.gear.definition import ShockAbsorberParameters, given_fields
 
 
 class PhysicalStrut(NamedTuple):
@@ -32,11 +32,7 @@ class PhysicalStrut(NamedTuple):
 
 def physical_strut(p: ShockAbsorberParameters) -> PhysicalStrut:
     """The physical strut's fields of ``p``; ValueError naming those the definition leaves out."""
-    values = {name: getattr(p, name) for name in PhysicalStrut._fields}
-    missing = [name for name, value in values.items() if value is None]
-    if missing:
-        raise ValueError(f"physical shock absorber: {', '.join(missing)} not given")
-    return PhysicalStrut(**values)
+    return PhysicalStrut(**given_fields(p, PhysicalStrut._fields, "physical shock absorber"))
 
 
 def polytropic_spring_force(

@@ -340,14 +340,25 @@ class ObserverModel:
 
 
 @njit(cache=True)
-def _solve_gear_accelerations(mass, blocks, tau, bias, a, work):
+def _solve_gear_accelerations(
+    mass: np.ndarray, blocks: np.ndarray, tau: np.ndarray, bias: np.ndarray, a: np.ndarray, work: np.ndarray
+) -> None:
     """``a[6:]`` from ``M_gg a_g = tau_g - bias_g`` (:func:`models.observer.kernels.cholesky_solve_blocks`); one
     compiled call for the subtraction and the solve (speed)."""
     kernels.cholesky_solve_blocks(mass, blocks, tau[6:] - bias[6:], a, work)
 
 
 @njit(cache=True)
-def _prescribed_step(q, v, a, h, base_q, base_v, base_a, i):
+def _prescribed_step(
+    q: np.ndarray,
+    v: np.ndarray,
+    a: np.ndarray,
+    h: float,
+    base_q: np.ndarray,
+    base_v: np.ndarray,
+    base_a: np.ndarray,
+    i: int,
+) -> None:
     """Step ``i`` of the prescribed phase: semi-implicit Euler of the gear coordinates from step ``i - 1``
     (``v_g += h a_g``, ``q_g += h v_g``; none at ``i`` = 0), then the prescribed free-flyer state of step ``i``
     (one compiled call instead of seven numpy slice operations; speed)."""

@@ -65,11 +65,16 @@ def set_attr(hdf: h5py.File, name: str, value: object) -> None:
 
 
 def write_fda_touchdown(
-    path: Path, gear_right_mapping: dict[int, str] | None = None, accel_units: str = "g", extra: bool = True
+    path: Path,
+    gear_right_mapping: dict[int, str] | None = None,
+    accel_units: str = "g",
+    extra: bool = True,
+    tail_number: str = "G-FDAX",
 ) -> Path:
-    """A 32 s touchdown as an FDM pipeline writes it with FDA: mixed rates and offsets, FDU unit
-    spellings, discrete gear with values_mapping (the right gear inverted, as DASHlink's squat switch),
-    a text parameter, the converter's root attributes and FlightDataAnalyzer's pickled aircraft_info."""
+    """A 32 s touchdown of aircraft ``tail_number`` as an FDM pipeline writes it with FDA: mixed rates and
+    offsets, FDU unit spellings, discrete gear with values_mapping (the right gear inverted, as DASHlink's
+    squat switch), a text parameter, the converter's root attributes and FlightDataAnalyzer's pickled
+    aircraft_info (naming the tail number)."""
     t8 = np.arange(DURATION * 8) / 8.0
     touchdown = t8 >= 20.0
     with h5py.File(path, "w") as hdf:
@@ -83,7 +88,7 @@ def write_fda_touchdown(
         hdf.attrs["superframe_present"] = 0  # file.py:496-510
         if extra:
             # FlightDataAnalyzer's aircraft_info, stored with set_attr (pickled dict, file.py:551-568)
-            set_attr(hdf, "aircraft_info", {"Tail Number": "G-FDAX", "Model": "A320-214", "Frame": "A320_1"})
+            set_attr(hdf, "aircraft_info", {"Tail Number": tail_number, "Model": "A320-214", "Frame": "A320_1"})
         accel = np.where(touchdown, 1.0, 0.99) + 0.3 * np.exp(-((t8 - 20.2) ** 2) / 0.01)
         set_param(hdf, "Acceleration Normal", accel, 8.0, 0.125, accel_units)
         set_param(hdf, "Acceleration Longitudinal", np.where(touchdown, -1.5, -0.2), 8.0, 0.25, "m/s/s")

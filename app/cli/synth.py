@@ -54,12 +54,16 @@ def synth(
         ),
     ] = None,
     time_step: Annotated[float | None, typer.Option(help="Simulation time step, s [default: the model's].")] = None,
+    tail: Annotated[
+        list[str] | None,
+        typer.Option(help="Registrations the flights are recorded on, in turn [default: D-AGLA, D-AGLB, D-AGLC]."),
+    ] = None,
 ) -> None:
     """Simulate touchdowns drawn over the paper's Table 1 and write QAR files, truth files and a manifest."""
     from tqdm import tqdm
 
     from models.flight_data import FlightDataError
-    from models.synth.dataset import generate_dataset
+    from models.synth.dataset import DEFAULT_TAILS, generate_dataset
     from models.synth.scenarios import LANDING_KINDS
 
     with tqdm(total=flights, unit="flight", desc="synth") as bar:
@@ -77,6 +81,7 @@ def synth(
                 runways=tuple(runway or ("even",)),
                 suite_path=suite,
                 time_step=time_step,
+                tails=tuple(tail or DEFAULT_TAILS),
                 on_flight=lambda entry: bar.update(1),
             )
         except (ValueError, FlightDataError) as exc:  # options the data set cannot honour

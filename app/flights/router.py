@@ -76,7 +76,9 @@ async def upload_flight(
     storage = settings.resolved_storage_dir
     length = request.headers.get("content-length", "")
     declared = max(0, int(length) - MULTIPART_OVERHEAD_BYTES) if length.isdigit() else 0  # the file at least
-    await run_in_threadpool(run_in_session, _before_upload, principal.operator_id, aircraft_id, declared, settings)
+    registration = await run_in_threadpool(
+        run_in_session, _before_upload, principal.operator_id, aircraft_id, declared, settings
+    )
     async with upload_slot(settings.broker_url, principal.key_prefix, settings.max_concurrent_uploads_per_key):
         staged = await stage_upload(
             request.stream(),
@@ -97,6 +99,7 @@ async def upload_flight(
         service.register_upload,
         principal.operator_id,
         aircraft_id,
+        registration,
         principal.key_id,
         staged,
         settings.resolved_storage_dir,
@@ -111,10 +114,12 @@ async def upload_flight(
     return UploadAccepted(flight_id=flight.id, status=flight.status, status_url=status_url, duplicate=job is None)
 
 
-def _before_upload(session: Session, operator_id: int, aircraft_id: int, declared: int, settings: Settings) -> None:
-    """The aircraft exists (404) and the declared body fits the quota and the disk reserve (507)."""
-    get_aircraft(session, operator_id, aircraft_id)
+def _before_upload(session: Session, operator_id: int, aircraft_id: int, declared: int, settings: Settings) -> str:
+    """The aircraft's registration, once it is known to exist (404) and the declared body fits the quota
+    and the disk reserve (507)."""
+    registration = get_aircraft(session, operator_id, aircraft_id).registration
     service.check_storage(session, operator_id, declared, settings.resolved_storage_dir, settings, False)
+    return registration
 
 
 @router.get("/flights", response_model=Page[FlightRead])

@@ -31,6 +31,7 @@ from models.flight_data import (
     detect_file_format,
     read_flight_header,
 )
+from models.flight_data.attributes import recorded_tail_number, same_registration
 from models.flight_data.mapping import BUILTIN
 from models.flight_data.summary import FlightSummary, summarise_flight
 
@@ -83,12 +84,13 @@ def read_limits(settings: Settings) -> ReadLimits:
 
 
 def check_flight_file(
-    staged: StagedFile, directory: Path, limits: ReadLimits, mapping: ParameterMapping = BUILTIN
+    staged: StagedFile, directory: Path, limits: ReadLimits, registration: str, mapping: ParameterMapping = BUILTIN
 ) -> tuple[str, FlightSummary]:
     """Format of the staged file (415 if unknown) and the summary the worker will record, computed by
     the worker's own code after checking structure and that every sample decodes in bounded memory
     (422 if malformed, hostile or larger than the limits), names resolved by the operator's
-    ``mapping``. The file is opened read-only, by its path under ``directory`` only."""
+    ``mapping``; 422 if the file records another tail number than the aircraft's ``registration``.
+    The file is opened read-only, by its path under ``directory`` only."""
     if not staged.path.resolve().is_relative_to(directory.resolve()):
         raise RuntimeError("a staged upload must lie under the staging directory")
     try:
@@ -108,11 +110,21 @@ def check_flight_file(
     if summary.recorded_start is not None and summary.recorded_start > utcnow() + CLOCK_SKEW:
         detail = f"{file_format}: the recording starts in the future ({summary.recorded_start.isoformat()})"
         raise Problem(422, "Unreadable flight-data file", detail, "malformed-flight-file")
+    recorded = recorded_tail_number(summary.file_attributes)
+    if recorded is not None and not same_registration(recorded, registration):
+        raise Problem(
+            422,
+            "Tail number mismatch",
+            f"the file was recorded on {recorded!r}, not on aircraft {registration!r} it was uploaded for",
+            "tail-number-mismatch",
+            recorded_tail_number=recorded,
+            registration=registration,
+        )
     return file_format, summary
 
 
 def _requeue_failed(
-    session: Session, flight: Flight, staged: StagedFile, storage_dir: Path, limits: ReadLimits
+    session: Session, flight: Flight, staged: StagedFile, storage_dir: Path, limits: ReadLimits, registration: str
 ) -> ProcessingJob | None:
     """A failed flight's file sent again is processed again (once the cause is fixed, e.g. a reader
     that now reads it): its processing job is queued anew, if the file now passes the upload check."""
@@ -120,7 +132,7 @@ def _requeue_failed(
         return None
     mapping = operator_mapping(session, flight.operator_id)
     session.commit()  # no database connection is held while the file is checked
-    check_flight_file(staged, staging_dir(storage_dir), limits, mapping)
+    check_flight_file(staged, staging_dir(storage_dir), limits, registration, mapping)
     job = queue_flight_job(session, flight.id)
     session.commit()
     session.refresh(flight)
@@ -131,6 +143,7 @@ def register_upload(
     session: Session,
     operator_id: int,
     aircraft_id: int,
+    registration: str,
     uploaded_by_key_id: int | None,
     staged: StagedFile,
     storage_dir: Path,
@@ -138,6 +151,7 @@ def register_upload(
 ) -> tuple[Flight, ProcessingJob | None]:
     """Turn a staged upload into flight file + flight + queued processing job, in one transaction.
 
+    ``registration`` is the aircraft's (a file recording another tail number is refused, 422).
     Idempotent by content: a file the operator already sent returns the existing flight and no
     job (also when two identical uploads race: the unique (operator, sha256) decides), unless
     that flight failed: then it is queued again (a re-upload reprocesses it). The staged temp
@@ -149,10 +163,10 @@ def register_upload(
         known = _flight_of_file(session, operator_id, staged.sha256)
         if known is not None:
             flight = _existing(known, aircraft_id)
-            return flight, _requeue_failed(session, flight, staged, storage_dir, limits)
+            return flight, _requeue_failed(session, flight, staged, storage_dir, limits, registration)
         mapping = operator_mapping(session, operator_id)
         session.commit()  # no database connection is held while the file is checked
-        file_format, _ = check_flight_file(staged, staging_dir(storage_dir), limits, mapping)
+        file_format, _ = check_flight_file(staged, staging_dir(storage_dir), limits, registration, mapping)
         relative = storage_path(operator_id, staged.sha256, file_format)
         target = storage_dir / relative
         target.parent.mkdir(parents=True, exist_ok=True)

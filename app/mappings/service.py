@@ -26,8 +26,8 @@ def get_document(session: Session, operator_id: int) -> ParameterMappingDocument
 def put_document(session: Session, operator_id: int, document: dict[str, Any]) -> ParameterMappingDocument:
     """Store (replace) the operator's mapping after checking it reads (422 naming the problem otherwise).
 
-    Flights already processed keep their results; a failed flight is read with the new mapping when
-    its file is sent again."""
+    Flights already processed keep their results; a failed flight's stored file is read with the new
+    mapping when it is processed again (``POST /v1/flights/{id}/reprocess``, or the file sent again)."""
     try:
         mapping_from_dict(document)
     except FlightDataError as exc:

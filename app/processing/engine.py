@@ -115,7 +115,8 @@ def _versions(aircraft_path: Path | None) -> Versions:
 
 
 def save_loads(storage_dir: Path, operator_id: int, loads: np.ndarray) -> tuple[str, str]:
-    """Store an (n, 6) float64 array content-addressed under ``observed/``; returns (relative path, sha256)."""
+    """Store a float64 array (axle loads (n, 6), or their sample times (n,)) content-addressed under
+    ``observed/``; returns (relative path, sha256)."""
     buffer = io.BytesIO()
     np.save(buffer, np.ascontiguousarray(loads, dtype=np.float64), allow_pickle=False)
     content = buffer.getvalue()

@@ -32,15 +32,14 @@ class ProcessingInputError(ValueError):
 
 @dataclass(frozen=True)
 class GearLoadsRecord:
-    """One gear's stored axle loads: sample ``k`` at ``start_time_s + k / sample_rate_hz`` s from file start."""
+    """One gear's stored axle loads (``storage_path``) and their sample times, s from file start (``time_path``)."""
 
     position: str
     storage_path: str
     sha256: str
     n_samples: int
     peaks: dict[str, dict[str, float]]
-    start_time_s: float
-    sample_rate_hz: float
+    time_path: str
 
 
 @dataclass(frozen=True)
@@ -81,19 +80,6 @@ def _finite(value: float, what: str) -> float:
     return value
 
 
-def time_axis(time: np.ndarray) -> tuple[float, float]:
-    """(first sample s, rate Hz) of the observer's evenly sampled load times ``time`` (s); a series of
-    fewer than two samples has the observer's output rate."""
-    from models.observer import ObserverOptions
-
-    if time.size < 2:
-        return (float(time[0]) if time.size else 0.0), ObserverOptions().output_rate
-    start, rate = float(time[0]), (time.size - 1) / float(time[-1] - time[0])
-    if not np.allclose(time, start + np.arange(time.size) / rate, rtol=0.0, atol=1e-9 * max(1.0, abs(time[-1]))):
-        raise RuntimeError("observed loads are not evenly sampled")
-    return start, rate
-
-
 def observe_flight(flight: FlightData, operator_id: int, storage_dir: Path, versions: Versions) -> ObservationRecord:
     """Run the loads observer on a decoded flight and store each gear's axle loads."""
     from models.observer import ObserverError, observe
@@ -110,8 +96,8 @@ def observe_flight(flight: FlightData, operator_id: int, storage_dir: Path, vers
         for position, loads in sorted(landing.gears.items()):
             path, sha256 = save_loads(storage_dir, operator_id, loads.axle_load)
             peaks = {name: {"value": float(v), "time_s": float(t)} for name, (v, t) in loads.peaks.items()}
-            start, rate = time_axis(loads.time)
-            gears.append(GearLoadsRecord(position, path, sha256, int(loads.axle_load.shape[0]), peaks, start, rate))
+            time_path, _ = save_loads(storage_dir, operator_id, loads.time)  # both gears share one time file
+            gears.append(GearLoadsRecord(position, path, sha256, int(loads.axle_load.shape[0]), peaks, time_path))
         landings.append(
             LandingRecord(
                 landing_index=index,
@@ -248,8 +234,7 @@ def record_observation(
                     sha256=gear.sha256,
                     n_samples=gear.n_samples,
                     peaks=gear.peaks,
-                    start_time_s=gear.start_time_s,
-                    sample_rate_hz=gear.sample_rate_hz,
+                    time_path=gear.time_path,
                 )
             )
     session.flush()

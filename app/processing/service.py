@@ -16,7 +16,6 @@ import logging
 from datetime import timedelta
 from typing import Any
 
-import numpy as np
 from sqlalchemy import delete, select, update
 from sqlalchemy.orm import Session, defer, sessionmaker
 
@@ -310,9 +309,9 @@ def landing_loads(session: Session, operator_id: int, flight_id: int, landing_in
         select(ObservedGearLoads).where(ObservedGearLoads.landing_id == landing.id).order_by(ObservedGearLoads.position)
     ):
         loads = read_loads(storage, row.storage_path)
-        if row.start_time_s is None:  # only observer-1.0 rows, which no longer match the versions in force
-            raise RuntimeError(f"gear loads {row.id} were stored without their time axis")
-        times = row.start_time_s + np.arange(loads.shape[0], dtype=np.float64) / row.sample_rate_hz
+        if row.time_path is None:  # only observer-1.0 rows, which no longer match the versions in force
+            raise RuntimeError(f"gear loads {row.id} were stored without their sample times")
+        times = read_loads(storage, row.time_path)
         columns = dict(zip(("Fx", "Fy", "Fz", "Mx", "My", "Mz"), loads.T.tolist()))
         gears.append(GearLoadSeries(position=row.position, time_s=times.tolist(), **columns))
     return LandingLoads(

@@ -116,8 +116,9 @@ class ObservedLanding(Base):
 class ObservedGearLoads(Base):
     """Axle loads (n, 6) of one main gear during one landing, stored as a ``.npy`` file; peaks inline.
 
-    Sample ``k`` is at ``start_time_s + k / sample_rate_hz`` s from the start of the recording
-    (``start_time_s`` is null only on rows stored by observer-1.0, before the time axis was kept).
+    ``time_path`` is the ``.npy`` file of the samples' times, s from the start of the recording (not
+    evenly spaced: the observer's output steps with its simulation phases); null only on rows stored by
+    observer-1.0, before the times were kept.
     """
 
     __tablename__ = "observed_gear_loads"
@@ -129,7 +130,6 @@ class ObservedGearLoads(Base):
     storage_path: Mapped[str] = mapped_column(String(500))
     sha256: Mapped[str] = mapped_column(String(64))
     n_samples: Mapped[int]
-    start_time_s: Mapped[float | None]
-    sample_rate_hz: Mapped[float]
+    time_path: Mapped[str | None] = mapped_column(String(500))
     #: component name -> {"value": signed peak (N or N·m), "time_s": s from file start}
     peaks: Mapped[dict[str, Any]] = mapped_column(JSON)

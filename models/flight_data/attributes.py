@@ -2,7 +2,8 @@
 
 FlightDataAccessor stores free-form root attributes pickled (``hdf_file.set_attr``:
 ``pickle.dumps(value, protocol=0)``, hdfaccess/file.py:551-568, e.g. FlightDataAnalyzer's
-``aircraft_info``) and the start as POSIX seconds in ``start_timestamp`` (file.py:417-453).
+``aircraft_info``), the start as POSIX seconds in ``start_timestamp`` (file.py:417-453) and the
+aircraft's registration in the root attribute ``tailmark`` (as gearlife's CSV ``# tailmark:`` line).
 A pickle is never loaded here: :func:`plain_pickle` interprets the opcode stream
 (``pickletools.genops`` parses without executing) and accepts only plain values (None, bool,
 int, float, text, bytes, list, tuple, dict); anything naming a class or function is left out.
@@ -13,6 +14,7 @@ from __future__ import annotations
 import json
 import math
 import pickletools
+import unicodedata
 from datetime import UTC, datetime, timedelta
 from typing import Any
 
@@ -282,3 +284,27 @@ def _iso_start(text: str) -> datetime | None:
     if not (EARLIEST_YEAR <= start.year <= LATEST_YEAR):
         return None
     return start.astimezone(UTC)  # within 1900-9998 no time zone can overflow
+
+
+# ---------------------------------------------------------------- tail number
+
+
+def recorded_tail_number(attributes: dict[str, JsonValue]) -> str | None:
+    """The registration the file says it was recorded on, from JSON-safe attributes (:func:`json_safe`):
+    the ``tailmark`` attribute, else the ``Tail Number`` of FlightDataAnalyzer's ``aircraft_info``;
+    ``None`` when neither names one."""
+    info = attributes.get("aircraft_info")
+    for value in (attributes.get("tailmark"), info.get("Tail Number") if isinstance(info, dict) else None):
+        if isinstance(value, str) and value.strip():
+            return value.strip()
+    return None
+
+
+def same_registration(recorded: str, registration: str) -> bool:
+    """True if two spellings name one registration: case, Unicode form, spaces and hyphens aside
+    (recorders often drop the hyphen: ``DAGLA`` is ``D-AGLA``)."""
+
+    def key(text: str) -> str:
+        return "".join(c for c in unicodedata.normalize("NFC", text).upper() if c not in " -")
+
+    return key(recorded) == key(registration)

@@ -2,10 +2,11 @@
 
 :func:`quality_report` lists what would make the observer's result doubtful or impossible:
 required parameters missing, rates too low (which parameter, which rate), runs of invalid
-(masked or unmapped) samples, values outside a plausible range, and what the readers left out or
-repaired (text parameters, attributes, repeated rows). The required rates are the caller's (the
-loads observer publishes them, ``models.observer.channels.REQUIRED_RATES``); the plausible ranges
-are representative limits of a transport aircraft's recorder.
+(masked or unmapped) samples, values outside a plausible range, what the readers left out or
+repaired (text parameters, attributes, repeated rows), and the tail number the file records (a
+note when it records none: nothing then confirms the aircraft it was uploaded for). The required
+rates are the caller's (the loads observer publishes them, ``models.observer.channels.channel_rates``);
+the plausible ranges are representative limits of a transport aircraft's recorder.
 """
 
 from __future__ import annotations
@@ -16,10 +17,14 @@ from typing import Any
 import numpy as np
 
 from models.flight_data import parameters as names
+from models.flight_data.attributes import json_safe, recorded_tail_number
 from models.flight_data.container import FlightData
 from models.flight_data.parameters import G0
 
-QUALITY_VERSION = "quality-1"
+QUALITY_VERSION = "quality-2"
+NO_TAIL_NUMBER = (
+    "no tail number recorded (root attribute 'tailmark'): nothing in the file confirms the aircraft it was uploaded for"
+)
 _DEG = np.pi / 180.0
 _KT = 1852.0 / 3600.0
 _FT = 0.3048
@@ -69,7 +74,8 @@ def quality_report(
     """JSON-safe report: ``ok`` (nothing required missing or too slow), ``missing_required``,
     ``rates_too_low`` [{parameter, rate_hz, required_hz}], ``invalid_runs`` [{parameter, longest_s,
     start_s, invalid_samples}], ``implausible`` [{parameter, samples, min_si, max_si, range_si}],
-    ``notes`` (what the readers left out or repaired) and ``version``."""
+    ``tail_number`` (recorded, or ``None``), ``notes`` (what the readers left out or repaired, and
+    :data:`NO_TAIL_NUMBER`) and ``version``."""
     required_rates = dict(required_rates or {})
     wanted = {**dict(optional_rates or {}), **required_rates}
     missing = sorted(name for name in required_rates if name not in flight)
@@ -104,6 +110,7 @@ def quality_report(
                     "range_si": [float(low), float(high)],
                 }
             )
+    tail_number = recorded_tail_number(json_safe(flight.attributes))
     return {
         "version": QUALITY_VERSION,
         "ok": not missing and not any(r["parameter"] in required_rates for r in too_low),
@@ -111,5 +118,6 @@ def quality_report(
         "rates_too_low": too_low,
         "invalid_runs": runs,
         "implausible": implausible,
-        "notes": list(flight.notes),
+        "tail_number": tail_number,
+        "notes": [*flight.notes, *([] if tail_number else [NO_TAIL_NUMBER])],
     }

@@ -106,13 +106,16 @@ def test_an_observation_made_under_older_observer_rules_is_recomputed(client, te
     assert "'Gross Weight' at touchdown is 6e+07 kg, outside the plausible" in flight["error"]
 
 
-def test_landing_loads_are_served_on_their_stored_time_axis(client, tenant, settings, db_session) -> None:  # type: ignore[no-untyped-def]
-    """The time of every sample is the stored start + k / rate, whatever the peaks say (none stored here)."""
+def test_landing_loads_are_served_at_their_stored_sample_times(client, tenant, settings, db_session) -> None:  # type: ignore[no-untyped-def]
+    """The time of every sample is the one stored with the loads, also where the step changes (the observer's
+    output steps 0.5 ms at a change of simulation phase) and whatever the peaks say (none stored here)."""
     fleet = Fleet(db_session, tenant.operator_id, settings.resolved_storage_dir)
     flight = fleet.flight(0)
     history = touchdown_loads(3)
+    times = 41.25 + np.r_[np.arange(100) * 0.0005, 0.05 + np.arange(len(history) - 100) * 0.001]
     path, digest = save_loads(settings.resolved_storage_dir, tenant.operator_id, history)
-    gear = GearLoadsRecord("MLG-L", path, digest, len(history), {}, start_time_s=41.25, sample_rate_hz=250.0)
+    times_path, _ = save_loads(settings.resolved_storage_dir, tenant.operator_id, times)
+    gear = GearLoadsRecord("MLG-L", path, digest, len(history), {}, times_path)
     landing = LandingRecord(0, 41.4, False, 1.2, 1.3, 60_000.0, [gear])
     observation = ObservationRecord([], {}, [landing])
     record_observation(
@@ -120,10 +123,9 @@ def test_landing_loads_are_served_on_their_stored_time_axis(client, tenant, sett
         HardLandingCriteria(),
     )  # fmt: skip
     db_session.commit()
-    stored = db_session.scalars(select(ObservedGearLoads)).one()
-    assert (stored.start_time_s, stored.sample_rate_hz) == (41.25, 250.0)
+    assert db_session.scalars(select(ObservedGearLoads)).one().time_path == times_path
 
     served = client.get(f"/v1/flights/{flight.id}/landings/0/loads", headers=tenant.headers).raise_for_status().json()
     (series,) = served["gears"]
-    np.testing.assert_allclose(series["time_s"], 41.25 + np.arange(len(history)) / 250.0, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(series["time_s"], times)
     np.testing.assert_array_equal(series["Fz"], history[:, 2])

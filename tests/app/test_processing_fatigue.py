@@ -28,13 +28,13 @@ T0 = datetime(2026, 1, 1, 6, 0, tzinfo=UTC)
 GROSS_WEIGHT = 60_000.0
 
 
-LOADS_RATE_HZ = 399 / 2.0  # touchdown_loads: 400 samples over 2 s
+TOUCHDOWN_TIMES = np.linspace(0.0, 2.0, 400)  # s of touchdown_loads' samples from its start
 
 
 def touchdown_loads(seed: int) -> np.ndarray:
     """A touchdown-like (n, 6) axle-load history: a spin-up/spring-back Fx, an Fz peak settling on the ground."""
     rng = np.random.default_rng(seed)
-    t = np.linspace(0.0, 2.0, 400)
+    t = TOUCHDOWN_TIMES
     peak = rng.uniform(150e3, 420e3)
     fz = peak * np.exp(-(((t - 0.15) / 0.08) ** 2)) + 250e3 * (1 - np.exp(-t / 0.2))
     fx = -0.5 * peak * np.sin(2 * np.pi * 6 * t) * np.exp(-t / 0.15)
@@ -144,8 +144,7 @@ class Fleet:
                 sha256=digest,
                 n_samples=len(loads),
                 peaks={},
-                start_time_s=1.85,
-                sample_rate_hz=LOADS_RATE_HZ,
+                time_path=save_loads(self.storage_dir, self.operator_id, 1.85 + TOUCHDOWN_TIMES)[0],
             )
         )
         self.session.commit()
@@ -387,6 +386,7 @@ def test_every_landing_of_a_file_is_a_flight_cycle_with_its_hard_landing_checks(
     records = []
     for index, (sink_speed, history) in enumerate(zip((1.2, 3.4), loads)):
         path, digest = save_loads(fleet.storage_dir, fleet.operator_id, history)
+        times, _ = save_loads(fleet.storage_dir, fleet.operator_id, 600.0 * (index + 1) - 0.15 + TOUCHDOWN_TIMES)
         peaks = {"Fz": {"value": float(history[:, 2].max()), "time_s": 1.0}}
         records.append(
             LandingRecord(
@@ -396,11 +396,7 @@ def test_every_landing_of_a_file_is_a_flight_cycle_with_its_hard_landing_checks(
                 sink_speed,
                 1.3,
                 GROSS_WEIGHT,
-                [
-                    GearLoadsRecord(
-                        "MLG-L", path, digest, len(history), peaks, 600.0 * (index + 1) - 0.15, LOADS_RATE_HZ
-                    )
-                ],
+                [GearLoadsRecord("MLG-L", path, digest, len(history), peaks, times)],
             )  # fmt: skip
         )
     record_observation(

@@ -168,6 +168,7 @@ def test_concurrent_uploads_of_one_file_make_one_flight(settings, tenant, aircra
                 session,
                 tenant.operator_id,
                 aircraft_id,
+                "D-AGLA",
                 None,
                 staged,
                 settings.resolved_storage_dir,
@@ -433,7 +434,7 @@ def test_hostile_hdf5_corpus_is_refused_before_anything_is_stored(
 def test_fda_file_gzip_compressed_is_accepted_and_stored_compressed(client, tenant, aircraft_id, settings, tmp_path):
     from tests.fda_files import gzip_file, write_fda_touchdown
 
-    packed = gzip_file(write_fda_touchdown(tmp_path / "touchdown.hdf5")).read_bytes()
+    packed = gzip_file(write_fda_touchdown(tmp_path / "touchdown.hdf5", tail_number="D-AGLA")).read_bytes()
     response = upload(client, tenant, aircraft_id, packed, "touchdown.hdf5.gz", "application/gzip")
     assert response.status_code == 202, response.text
     status = client.get(response.json()["status_url"], headers=tenant.headers).json()
@@ -453,14 +454,14 @@ def test_fda_files_the_observer_could_not_use_are_422(
 
     path = tmp_path / "f.hdf5"
     if case == "unknown-unit":
-        write_fda_touchdown(path, accel_units="furlong")
+        write_fda_touchdown(path, accel_units="furlong", tail_number="D-AGLA")
     elif case == "wrong-quantity":
-        write_fda_touchdown(path, accel_units="deg")
+        write_fda_touchdown(path, accel_units="deg", tail_number="D-AGLA")
     elif case == "unmappable-gear":
-        write_fda_touchdown(path, gear_right_mapping={0: "Up", 1: "Down"})
+        write_fda_touchdown(path, gear_right_mapping={0: "Up", 1: "Down"}, tail_number="D-AGLA")
     else:
         reconfigure(max_decompressed_bytes=10_000)
-        path = gzip_file(write_fda_touchdown(path))
+        path = gzip_file(write_fda_touchdown(path, tail_number="D-AGLA"))
     response = upload(client, tenant, aircraft_id, path.read_bytes(), path.name)
     assert response.status_code == 422, response.text
     assert response.headers["content-type"] == "application/problem+json"

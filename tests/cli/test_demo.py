@@ -15,7 +15,13 @@ def test_demo_is_idempotent(settings, client) -> None:  # type: ignore[no-untype
     flights.mkdir(parents=True)
     for index, aircraft in enumerate(FLEET):
         for k in range(FLIGHTS_PER_AIRCRAFT):
-            qar_file(flights, seconds=10, seed=10 * index + k, name=f"{aircraft.registration}-{index:05d}.qar.h5")
+            qar_file(
+                flights,
+                seconds=10,
+                seed=10 * index + k,
+                name=f"{aircraft.registration}-{index:05d}.qar.h5",
+                tail=aircraft.registration,
+            )
 
     components = len(FLEET) * len(MAIN_GEAR)
     expected = {
@@ -42,7 +48,13 @@ def test_demo_leaves_a_demo_component_the_user_removed_alone(settings, client) -
     flights = settings.data_dir / FLIGHTS_DIR
     flights.mkdir(parents=True)
     for index, aircraft in enumerate(FLEET):
-        qar_file(flights, seconds=10, seed=10 * index, name=f"{aircraft.registration}-{index:05d}.qar.h5")
+        qar_file(
+            flights,
+            seconds=10,
+            seed=10 * index,
+            name=f"{aircraft.registration}-{index:05d}.qar.h5",
+            tail=aircraft.registration,
+        )
     load_demo_fleet(settings, client)
     component = client.get("/v1/components", params={"serial_number": f"DEMO-{FLEET[0].msn}-L"}).json()["items"][0]
     card = client.get(f"/v1/components/{component['id']}/log-card").json()

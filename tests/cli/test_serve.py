@@ -163,7 +163,13 @@ def demo_flights(settings: Settings) -> None:
     flights = settings.data_dir / FLIGHTS_DIR
     flights.mkdir(parents=True)
     for index, aircraft in enumerate(FLEET):
-        qar_file(flights, seconds=10, seed=index, name=f"{aircraft.registration}-{index:05d}.qar.h5")
+        qar_file(
+            flights,
+            seconds=10,
+            seed=index,
+            name=f"{aircraft.registration}-{index:05d}.qar.h5",
+            tail=aircraft.registration,
+        )
 
 
 def test_dev_serve_stops_everything_when_the_demo_load_fails(settings: Settings, monkeypatch) -> None:  # type: ignore[no-untyped-def]

@@ -44,10 +44,11 @@ def aircraft_with_main_gears(
     return ids
 
 
-def qar_file(directory: Path, seconds: int = 30, seed: int = 0, name: str | None = None) -> Path:
-    """An HDF5 QAR record: 16 Hz normal acceleration and 8 Hz pitch, ``seconds`` long, noise seeded by ``seed``."""
+def qar_file(directory: Path, seconds: int = 30, seed: int = 0, name: str | None = None, tail: str = "D-AGLA") -> Path:
+    """An HDF5 QAR record of aircraft ``tail``: 16 Hz normal acceleration and 8 Hz pitch, ``seconds`` long,
+    noise seeded by ``seed``."""
     rng = np.random.default_rng(seed)
-    flight = FlightData(attributes={"tailmark": "D-AGLA", "start_datetime": "2026-03-01T10:15:00+00:00"})
+    flight = FlightData(attributes={"tailmark": tail, "start_datetime": "2026-03-01T10:15:00+00:00"})
     flight.add(Parameter("Acceleration Normal", 1.0 + 0.02 * rng.standard_normal(16 * seconds), 16.0, units="g"))
     flight.add(Parameter("Pitch", rng.standard_normal(8 * seconds), 8.0, units="deg"))
     path = directory / (name or f"flight-{seed}.h5")

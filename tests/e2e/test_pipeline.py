@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -20,16 +20,15 @@ from sqlalchemy.orm import Session
 
 from app.fatigue.tables import DamageContribution
 from app.flights.tables import Flight, FlightFile
-from app.processing.queue import celery_app, use_broker
+from app.processing.queue import celery_app
 from app.processing.tables import ProcessingJob
 from app.processing.task_names import PROCESS_FLIGHT_TASK
 from models.fatigue import FatigueModel, HotSpotSet, landing_load_history, remaining_flight_cycles, static_axle_load
-from models.flight_data import read_flight_file
+from models.flight_data import FlightData, read_flight_file, write_hdf5
 from models.observer import load_aircraft_definition, observe
 from models.synth import generate_dataset
 from tests.e2e.helpers import MAIN_GEAR, aircraft_with_main_gears, qar_file, upload, wait_for_flight
 
-UNREACHABLE_BROKER = "redis://127.0.0.1:1/0"
 OBSERVE_TIMEOUT_S = 120.0  # a flight costs seconds of observer CPU on a shared machine
 
 
@@ -156,26 +155,43 @@ def test_a_worker_killed_mid_flight_is_replaced_and_nothing_is_counted_twice(
     assert ready["worker"]["consuming"] is True
 
 
-def test_a_failed_flight_is_kept_with_its_reason_and_reprocessed(
-    client, tenant, fleet, synth_flights, start_worker, settings, db_session
+def recorded_as(path: Path, renames: dict[str, str], out: Path) -> Path:
+    """The flight of ``path`` written again with some parameters under recorder names (``renames``)."""
+    flight = read_flight_file(path)
+    renamed = FlightData(attributes=dict(flight.attributes), stated_duration=flight.stated_duration)
+    for name, p in flight.parameters.items():
+        renamed.add(replace(p, name=renames.get(name, name)))
+    write_hdf5(renamed, out)
+    return out
+
+
+def test_a_file_failed_for_an_unmapped_name_is_reprocessed_as_stored_after_a_mapping_fix(
+    client, tenant, fleet, synth_flights, start_worker, settings, db_session, tmp_path
 ) -> None:  # type: ignore[no-untyped-def]
-    use_broker(UNREACHABLE_BROKER)  # keep the job queued while the stored file is damaged
+    """Its recorder calls the gross weight ``GWT_KG``: the file is stored and fails naming the missing channel;
+    the operator's parameter mapping then says what ``GWT_KG`` is, and the stored file itself (not a repaired
+    upload) is processed again, giving the fatigue of the flight it records."""
     path = synth_flights.paths[1]
-    flight_id = upload(client, tenant, fleet["aircraft"], path).json()["flight_id"]
-    storage_path = db_session.scalar(select(FlightFile.storage_path).join(Flight).where(Flight.id == flight_id))
-    stored = settings.resolved_storage_dir / storage_path
-    stored.write_bytes(path.read_bytes()[:200])  # signature intact, body truncated: passed the upload check
-    use_broker(settings.broker_url)
-    worker = start_worker()  # its start-up sweep sends the never-published job at once
+    original = recorded_as(path, {"Gross Weight": "GWT_KG"}, tmp_path / "gwt_kg.h5")
+    worker = start_worker()
+    accepted = upload(client, tenant, fleet["aircraft"], original)
+    assert accepted.status_code == 202, accepted.text
+    flight_id = accepted.json()["flight_id"]
     flight = wait_for_flight(client, tenant, flight_id, timeout=OBSERVE_TIMEOUT_S)
-    assert flight["status"] == "failed" and "unreadable HDF5 file" in flight["error"]
+    assert flight["status"] == "failed" and flight["error"] == "required channel(s) not recorded: 'Gross Weight'"
     assert "Retry in" not in worker.output()
     assert fatigue_of(client, tenant, fleet["MLG-L"])["fatigue"]["flight_cycles"] == 0
 
-    stored.write_bytes(path.read_bytes())  # the cause fixed
+    mapping = {"name": "acme-qar", "version": "2", "parameters": {"GWT_KG": {"name": "Gross Weight", "units": "kg"}}}
+    client.put("/v1/parameter-mapping", json=mapping, headers=tenant.headers).raise_for_status()
     reprocess = client.post(f"/v1/flights/{flight_id}/reprocess", headers=tenant.headers)
     assert reprocess.status_code == 202, reprocess.text
-    assert wait_for_flight(client, tenant, flight_id, timeout=OBSERVE_TIMEOUT_S)["status"] == "processed"
+    flight = wait_for_flight(client, tenant, flight_id, timeout=OBSERVE_TIMEOUT_S)
+    assert flight["status"] == "processed", (flight["error"], worker.output()[-3000:])
+    assert "Gross Weight" in flight["parameters"] and "GWT_KG" not in flight["parameters"]
+    stored = db_session.scalars(select(FlightFile).join(Flight).where(Flight.id == flight_id)).one()
+    assert (settings.resolved_storage_dir / stored.storage_path).read_bytes() == original.read_bytes()
+    assert flight["file"]["sha256"] == stored.sha256
     assert_matches_offline(client, tenant, fleet, synth_flights, [path])
     assert job_of(db_session, flight_id).attempts == 2
 

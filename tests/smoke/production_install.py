@@ -25,6 +25,7 @@ import app
 import worker.tasks  # noqa: F401
 
 TIMEOUT_S = 180
+REGISTRATION = "D-PROD"  # the aircraft the smoke flight is recorded on and uploaded for
 
 
 def free_port() -> int:
@@ -44,7 +45,20 @@ def gearlife(*args: str, env: dict[str, str]) -> str:
 
 def qar_file(directory: Path, env: dict[str, str]) -> Path:
     """One simulated touchdown (50 Hz HDF5) written by the installed ``gearlife synth``."""
-    gearlife("synth", "--flights", "1", "--seed", "7", "--rate", "50", "--out", str(directory), env=env)
+    gearlife(
+        "synth",
+        "--flights",
+        "1",
+        "--seed",
+        "7",
+        "--rate",
+        "50",
+        "--tail",
+        REGISTRATION,
+        "--out",
+        str(directory),
+        env=env,
+    )
     (path,) = sorted(directory.glob("*.qar.h5"))
     return path
 
@@ -89,7 +103,7 @@ def upload_and_wait(base: str, key: str, flight_file: Path, serve: subprocess.Po
             except httpx.HTTPError:
                 pass
             time.sleep(0.3)
-        aircraft = api.post("/v1/aircraft", json={"registration": "D-PROD", "msn": "1", "aircraft_type": "A320"})
+        aircraft = api.post("/v1/aircraft", json={"registration": REGISTRATION, "msn": "1", "aircraft_type": "A320"})
         aircraft_id = aircraft.raise_for_status().json()["id"]
         component = api.post(
             "/v1/components", json={"part_number": "201587001", "serial_number": "SMOKE-1", "life_limit_cycles": 60000}

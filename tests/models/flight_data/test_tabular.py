@@ -21,7 +21,7 @@ from models.flight_data import (
 )
 from models.flight_data import parameters as names
 from models.flight_data.parameters import G0
-from models.flight_data.quality import quality_report
+from models.flight_data.quality import NO_TAIL_NUMBER, quality_report
 
 
 def export_csv(path, rows=64, jitter=0.002, seed=0):
@@ -163,12 +163,13 @@ def test_quality_report_names_what_is_wrong(tmp_path):
         {"parameter": names.ACCELERATION_NORMAL, "longest_s": 2.5, "start_s": 1.25, "invalid_samples": 20}
     ]
     assert report["implausible"][0]["parameter"] == names.PITCH and report["implausible"][0]["samples"] == 1
-    assert report["notes"] == flight.notes
+    assert report["tail_number"] is None and report["notes"] == [*flight.notes, NO_TAIL_NUMBER]
     import json
 
     assert json.loads(json.dumps(report, allow_nan=False)) == report
     clean = quality_report(sample_flight(), required_rates={names.ACCELERATION_NORMAL: 8.0})
     assert clean["ok"] and not clean["implausible"] and not clean["rates_too_low"]
+    assert clean["tail_number"] == "D-AGLA" and NO_TAIL_NUMBER not in clean["notes"]
 
 
 @pytest.mark.parametrize(

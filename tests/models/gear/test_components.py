@@ -1,5 +1,6 @@
 """Component laws against closed forms and textbook results (no multibody)."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -145,6 +146,53 @@ def test_end_stops_act_only_beyond_the_travel():
     assert sa.limit_force(-0.001, 0.0) == pytest.approx(-p.stop_stiffness * 0.001)
     assert sa.limit_force(p.stroke + 0.001, 0.0) == pytest.approx(p.stop_stiffness * 0.001)
     assert sa.limit_force(-0.001, 1.0) == 0.0  # leaving the extension stop: no pull
+
+
+def tabulated(**laws) -> ShockAbsorber:
+    """The main strut's travel, friction and stops with a tabulated spring and damping law."""
+    base = {f: None for f in ("piston_area", "gas_pressure_extended", "gas_volume_extended")}
+    p = dataclasses.replace(MAIN.shock_absorber, model="tabulated", **base, **laws)
+    return ShockAbsorber(p, 288.15)
+
+
+def test_tabulated_spring_table_is_linear_between_points_and_extrapolated_beyond():
+    """Two points (0.1 m, 50 kN), (0.3 m, 150 kN): the straight line through them, 500 kN/m, on the whole travel
+    (below 0.1 m down to 0 N at zero stroke, beyond 0.3 m up to 235 kN at 0.47 m); no temperature effect."""
+    sa = tabulated(spring_table_stroke=(0.1, 0.3), spring_table_force=(5e4, 1.5e5), damping_law="linear",
+                   damping_table_stroke=(0.0,), compression_damping=(1e4,), rebound_damping=(1e5,))  # fmt: skip
+    for stroke in (0.0, 0.05, 0.1, 0.2, 0.3, 0.4, MAIN.shock_absorber.stroke):
+        assert sa.spring_force(stroke) == pytest.approx(5e4 + 5e5 * (stroke - 0.1), abs=1e-6)
+
+
+@pytest.mark.parametrize("law", ["linear", "square"])
+def test_tabulated_damping_laws_with_separate_compression_and_rebound(law):
+    """Constant coefficients (one station): F = c v (linear) or c v |v| (square), c by the sense of the rate;
+    a linear spring F = F0 + k s."""
+    sa = tabulated(spring_preload=2e4, spring_stiffness=4e5, damping_law=law, damping_table_stroke=(0.0,),
+                   compression_damping=(1e4,), rebound_damping=(8e4,))  # fmt: skip
+    assert sa.spring_force(0.25) == pytest.approx(2e4 + 4e5 * 0.25)
+    for rate, coefficient in ((1.5, 1e4), (-0.5, 8e4)):
+        speed_term = abs(rate) if law == "square" else 1.0
+        assert sa.damping_force(0.2, rate) == pytest.approx(coefficient * rate * speed_term)
+        assert sa.stroke_rate_derivative(0.2, rate, 0.0) == pytest.approx(
+            coefficient * speed_term * (1 + (law == "square"))
+        )
+
+
+def test_tabulated_damping_table_against_stroke():
+    """Coefficients at stations 0.1 and 0.3 m: linear between them, held beyond (checked more than one
+    lookup-grid cell, 5 mm, from the stations, where the resampled table is exact)."""
+    sa = tabulated(spring_preload=0.0, spring_stiffness=1e5, damping_law="linear", damping_table_stroke=(0.1, 0.3),
+                   compression_damping=(1e4, 3e4), rebound_damping=(5e4, 5e4))  # fmt: skip
+    for stroke, expected in ((0.0, 1e4), (0.05, 1e4), (0.15, 1.5e4), (0.2, 2e4), (0.25, 2.5e4), (0.4, 3e4)):
+        assert sa.damping_force(stroke, 1.0) == pytest.approx(expected, rel=1e-9)
+
+
+def test_a_strut_without_a_spring_law_is_refused():
+    with pytest.raises(ValueError, match="spring"):
+        tabulated(damping_law="linear", damping_table_stroke=(0.0,), compression_damping=(1e4,), rebound_damping=(1e4,))
+    with pytest.raises(ValueError, match="unknown shock-absorber model"):
+        ShockAbsorber(dataclasses.replace(MAIN.shock_absorber, model="magnetorheological"), 288.15)
 
 
 @pytest.mark.parametrize(

@@ -5,10 +5,11 @@ Run: ``.venv/bin/python bench/observer_independent.py [per_kind] [seed]`` from t
 737, BOGEY point-contact gears), writes their QAR files as ``gearlife synth`` does, runs ``gearlife
 observe`` (the CLI, in a subprocess) on each with the aircraft definition built from the 737's published
 XML values only, and again in process with the observer's radio-altitude contact alignment, and compares the
-observed main-gear loads in body axes with JSBSim's gear forces. Prints per rate, condition and kind the
-median / P95 / worst |peak error| (% of the true peak, same-sign extreme, whole record) and nRMS (RMS of the
-difference over the true max |F|), Fx after the spin-up and the observer's spin-up Fx (both in % of the
-gear's Fz peak), writes ``bench/results/observer_independent.json``.
+observed main-gear loads in body axes with JSBSim's gear forces. Records at 200 and 50 Hz, and at 50 Hz with
+the suite's white noise. Prints per record, condition and kind the median / P95 / worst |peak error| (% of
+the true peak, same-sign extreme, whole record) and nRMS (RMS of the difference over the true max |F|), Fx
+after the spin-up and the observer's spin-up Fx (both in % of the gear's Fz peak), writes
+``bench/results/observer_independent.json``.
 
 Compared: Fz (the strut force: JSBSim's spring-damper, which the tabulated linear strut reproduces) and Fy
 (JSBSim's Pacejka side-force coefficient x load against the Fiala tyre with the same load-proportional slope,
@@ -46,7 +47,8 @@ from models.observer import ObserverOptions, load_aircraft_definition, observe  
 
 #: touchdown seed of the study (the test uses another)
 SEED = 9_2026
-RATES = (200.0, 50.0)
+#: recordings: label -> (primary rate Hz, the standard suite's white noise)
+RECORDS = {"200 Hz": (200.0, False), "50 Hz": (50.0, False), "50 Hz noise": (50.0, True)}
 #: compared components (body axes) and their column in the loads CSV / truth
 COMPONENTS = {"Fx": 0, "Fy": 1, "Fz": 2}
 #: observer runs: the CLI with its defaults, and in process with the radio-altitude contact alignment
@@ -106,10 +108,10 @@ def gear_errors(time_obs: np.ndarray, observed: np.ndarray, time_true: np.ndarra
     return out
 
 
-def _compare(rows: list, flown: list, qar: list, folder: Path, rate: float, condition: str, observed: dict) -> None:
+def _compare(rows: list, flown: list, qar: list, folder: Path, record: str, condition: str, observed: dict) -> None:
     for touchdown, path in zip(flown, qar, strict=True):
         t_true, true = read_truth(folder / f"{touchdown.name}.truth.h5")
-        row: dict = {"name": touchdown.name, "kind": touchdown.kind, "rate": rate, "condition": condition}
+        row: dict = {"name": touchdown.name, "kind": touchdown.kind, "record": record, "condition": condition}
         if (path.name, MAIN_GEAR_POSITIONS[0]) not in observed:
             rows.append({**row, "error": "no landing observed"})
             continue
@@ -130,16 +132,18 @@ def observe_in_process(qar: list[Path], aircraft: Path, options: ObserverOptions
 
 
 def run(per_kind: int, seed: int, work: Path) -> list[dict]:
-    """Fly, record at each rate, observe through the CLI (and in process with other options), compare."""
+    """Fly, record as :data:`RECORDS`, observe through the CLI (and in process with other options), compare."""
     touchdowns = draw_touchdowns(per_kind, seed)
     rows: list[dict] = []
-    for rate in RATES:
-        folder = work / f"{rate:.0f}Hz"
-        manifest = write_touchdowns(folder, touchdowns, rate=rate)
+    for record, (rate, noise) in RECORDS.items():
+        folder = work / record.replace(" ", "_")
+        manifest = write_touchdowns(folder, touchdowns, rate=rate, noise=noise)
         for entry in manifest["touchdowns"]:
             if "error" in entry:
                 for condition in CONDITIONS:
-                    rows.append({"kind": entry["kind"], "rate": rate, "condition": condition, "error": entry["error"]})
+                    rows.append(
+                        {"kind": entry["kind"], "record": record, "condition": condition, "error": entry["error"]}
+                    )
         flown = [t for t, e in zip(touchdowns, manifest["touchdowns"], strict=True) if "error" not in e]
         qar = [folder / f"{t.name}.qar.h5" for t in flown]
         for condition, options in CONDITIONS.items():
@@ -148,12 +152,12 @@ def run(per_kind: int, seed: int, work: Path) -> list[dict]:
                 try:
                     observe_cli(qar, folder / "aircraft.json", folder / "loads.csv")
                 except subprocess.CalledProcessError as exc:
-                    raise SystemExit(f"gearlife observe failed at {rate} Hz: {exc.stderr[-2000:]}") from None
+                    raise SystemExit(f"gearlife observe failed ({record}): {exc.stderr[-2000:]}") from None
                 observed = read_loads_csv(folder / "loads.csv")
             else:
                 observed = observe_in_process(qar, folder / "aircraft.json", options)
-            _compare(rows, flown, qar, folder, rate, condition, observed)
-            print(f"{rate:.0f} Hz {condition}: {len(flown)} files observed, {time.time() - start:.1f} s wall")
+            _compare(rows, flown, qar, folder, record, condition, observed)
+            print(f"{record} {condition}: {len(flown)} files observed, {time.time() - start:.1f} s wall")
     return rows
 
 
@@ -165,25 +169,25 @@ def _statistics(values: np.ndarray) -> dict | None:
 
 
 def summarise(rows: list[dict]) -> dict:
-    """Median / P95 / worst |error| per rate, condition, kind (and all kinds) and metric."""
+    """Median / P95 / worst |error| per record, condition, kind (and all kinds) and metric."""
     summary: dict = {}
-    for rate in RATES:
+    for record in RECORDS:
         for condition in CONDITIONS:
             for kind in (*KINDS, "all"):
-                chosen = [r for r in rows if (r["rate"], r["condition"]) == (rate, condition)]
+                chosen = [r for r in rows if (r["record"], r["condition"]) == (record, condition)]
                 chosen = [r for r in chosen if kind in (r["kind"], "all")]
                 selected = [r for r in chosen if "gears" in r]
                 entry: dict = {"touchdowns": len(selected), "failed": len(chosen) - len(selected)}
                 for metric in METRICS:
                     values = [r["gears"][p][metric] for r in selected for p in MAIN_GEAR_POSITIONS]
                     entry[metric] = _statistics(np.abs([v for v in values if v is not None]))
-                summary[f"{rate:.0f} Hz {condition} {kind}"] = entry
+                summary[f"{record} {condition} {kind}"] = entry
     return summary
 
 
 def print_table(summary: dict) -> None:
     print("|error| %, median / P95 / worst over touchdowns x 2 main gears (n = gears with a meaningful true peak)")
-    print(f"{'rate condition kind':42s}{'ok/failed':>10s}" + "".join(f"{c:>24s}" for c in METRICS))
+    print(f"{'record condition kind':42s}{'ok/failed':>10s}" + "".join(f"{c:>24s}" for c in METRICS))
     for name, entry in summary.items():
         cells = []
         for c in METRICS:
@@ -201,7 +205,9 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         rows = run(per_kind, seed, Path(tmp))
     summary = summarise(rows)
-    print(f"{per_kind} JSBSim touchdowns per kind (seed {seed}), rates {RATES}, {time.time() - start:.0f} s wall")
+    print(
+        f"{per_kind} JSBSim touchdowns per kind (seed {seed}), records {list(RECORDS)}, {time.time() - start:.0f} s wall"
+    )
     print(f"load average {os.getloadavg()[0]:.1f}")
     print_table(summary)
     out = ROOT / "bench" / "results"

@@ -347,6 +347,9 @@ def seed_flights(operator_id: int, fleet: dict[str, Any], first: int, last: int)
         session.flush()
         refresh_read_summaries(session, component_ids, versions.model_version)
         session.commit()
+        if session.get_bind().dialect.name == "postgresql":  # planner statistics, as autovacuum keeps them
+            session.connection().exec_driver_sql("ANALYZE")
+            session.commit()
 
 
 def endpoints(fleet: dict[str, Any]) -> dict[str, str]:

@@ -100,7 +100,8 @@ def check_flight_file(
     except FlightDataError as exc:
         raise Problem(422, "Unreadable flight-data file", str(exc), "malformed-flight-file") from None
     try:
-        summary = summarise_flight(read_flight_header(staged.path, limits=limits, mapping=mapping))
+        header = read_flight_header(staged.path, limits=limits, mapping=mapping)
+        summary = summarise_flight(header)
     except FlightDataError as exc:
         raise Problem(422, "Unreadable flight-data file", f"{file_format}: {exc}", "malformed-flight-file") from None
     if not summary.parameters:
@@ -110,7 +111,7 @@ def check_flight_file(
     if summary.recorded_start is not None and summary.recorded_start > utcnow() + CLOCK_SKEW:
         detail = f"{file_format}: the recording starts in the future ({summary.recorded_start.isoformat()})"
         raise Problem(422, "Unreadable flight-data file", detail, "malformed-flight-file")
-    recorded = recorded_tail_number(summary.file_attributes)
+    recorded = recorded_tail_number(header.attributes)
     if recorded is not None and not same_registration(recorded, registration):
         raise Problem(
             422,

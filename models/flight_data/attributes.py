@@ -289,12 +289,18 @@ def _iso_start(text: str) -> datetime | None:
 # ---------------------------------------------------------------- tail number
 
 
-def recorded_tail_number(attributes: dict[str, JsonValue]) -> str | None:
-    """The registration the file says it was recorded on, from JSON-safe attributes (:func:`json_safe`):
-    the ``tailmark`` attribute, else the ``Tail Number`` of FlightDataAnalyzer's ``aircraft_info``;
-    ``None`` when neither names one."""
-    info = attributes.get("aircraft_info")
-    for value in (attributes.get("tailmark"), info.get("Tail Number") if isinstance(info, dict) else None):
+def recorded_tail_number(attributes: dict[str, Any]) -> str | None:
+    """The registration the file says it was recorded on, from its attributes as read: the ``tailmark``
+    attribute, else the ``Tail Number`` of FlightDataAnalyzer's ``aircraft_info``; ``None`` when neither
+    names one. Each is read on its own (:func:`json_value`), not from the size-capped :func:`json_safe`
+    copy, so attributes ahead of it cannot push it out."""
+    for name, field in (("tailmark", None), ("aircraft_info", "Tail Number")):
+        try:
+            value = json_value(attributes[name]) if name in attributes else None
+        except NotPlain:
+            continue
+        if field is not None:
+            value = value.get(field) if isinstance(value, dict) else None
         if isinstance(value, str) and value.strip():
             return value.strip()
     return None

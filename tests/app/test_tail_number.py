@@ -78,3 +78,14 @@ def test_sending_a_failed_flight_again_is_checked_against_its_aircraft(client, t
     db_session.commit()
     again = post(client, tenant, target, tmp_path / "f.h5")
     assert again.status_code == 422 and again.json()["registration"] == "D-AGLZ"
+
+
+@pytest.mark.parametrize("writer", [write_hdf5, write_csv], ids=["hdf5", "csv"])
+def test_large_attributes_before_the_tail_number_do_not_hide_it(client, tenant, tmp_path, writer):  # type: ignore[no-untyped-def]
+    """The stored attributes are capped (256 KB of JSON, in file order): the tail number is read from the file's
+    attributes themselves, so big attributes ahead of it (FDA files carry large pickled ones) cannot skip the check."""
+    flight = qar_flight()  # recorded on D-AGLA
+    flight.attributes = {**{f"cache_{i}": "x" * 60_000 for i in range(5)}, "tailmark": "D-AGLA"}
+    writer(flight, tmp_path / "big-attributes.qar")
+    response = post(client, tenant, aircraft(client, tenant, "D-AGLB"), tmp_path / "big-attributes.qar")
+    assert response.status_code == 422 and response.json()["recorded_tail_number"] == "D-AGLA"

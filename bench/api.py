@@ -12,7 +12,9 @@ them, with made-up damage figures), then :func:`app.fatigue.service.refresh_read
 commit. Endpoints: ``GET /v1/aircraft``, ``GET /v1/components/{id}/log-card``, the per-component and per-gear
 fatigue, the fleet summary sorted by the fatigue index including imputed damage, and ``GET /health/live`` as the
 baseline (no database, no key): the machine is shared, so each endpoint's p99 is also given as a ratio to the
-baseline's at the same clients in the same run, and each figure at 10,000 flights as a ratio to 1,000.
+baseline's at the same clients in the same run, and each figure at 10,000 flights as a ratio to 1,000; the CPU
+time per request of each endpoint, the app called in the bench's own process, is the figure least disturbed by
+the machine's load.
 Goal (issues 7 and 10): p99 <= 50 ms at 50 clients, not growing with the flights. Prints a table and writes
 ``bench/results/api.json``.
 
@@ -364,6 +366,58 @@ def endpoints(fleet: dict[str, Any]) -> dict[str, str]:
     }
 
 
+def cpu_per_request(paths: dict[str, str], key: str, requests: int = 100) -> dict[str, float]:
+    """CPU time (ms) per request of each endpoint, one client, the app called in this process (no HTTP server, no
+    load generator): far less sensitive to the machine's load than latency. It includes SQLite's work (in-process)
+    but not PostgreSQL's (its own processes)."""
+    from app.main import create_app
+
+    app = create_app()
+
+    async def call(path: str) -> None:
+        route, _, query = path.partition("?")
+        scope = {
+            "type": "http",
+            "asgi": {"version": "3.0"},
+            "http_version": "1.1",
+            "method": "GET",
+            "scheme": "http",
+            "path": route,
+            "raw_path": route.encode(),
+            "root_path": "",
+            "query_string": query.encode(),
+            "headers": [(b"host", b"127.0.0.1"), (HEADER.lower().encode(), key.encode())],
+            "client": ("127.0.0.1", 1),
+            "server": ("127.0.0.1", 80),
+        }
+        status: list[int] = []
+
+        async def receive() -> dict[str, Any]:
+            return {"type": "http.request", "body": b"", "more_body": False}
+
+        async def send(message: dict[str, Any]) -> None:
+            if message["type"] == "http.response.start":
+                status.append(message["status"])
+
+        await app(scope, receive, send)
+        if status != [200]:
+            raise SystemExit(f"{path}: {status}")
+
+    async def run() -> dict[str, float]:
+        async with app.router.lifespan_context(app):
+            cpu = {}
+            for name, path in paths.items():
+                for _ in range(10):  # warm: statement caches, the key remembered
+                    await call(path)
+                started = time.process_time()
+                for _ in range(requests):
+                    await call(path)
+                cpu[name] = (time.process_time() - started) / requests * 1000
+            return cpu
+
+    return asyncio.run(run())
+
+
 def start_api(env: dict[str, str], port: int, workers: int) -> subprocess.Popen[bytes]:
     from app.cli.serve import api_command
 
@@ -412,6 +466,7 @@ def main() -> None:
     workers = settings.api_workers
     rows: list[dict[str, Any]] = []
     seed_s: dict[int, float] = {}
+    cpu_ms: dict[int, dict[str, float]] = {}
     with tempfile.TemporaryDirectory(prefix="gl-bench-") as tmp:
         env = {**os.environ, "GEARLIFE_DATA_DIR": f"{tmp}/var", "GEARLIFE_RATE_LIMIT_PER_MINUTE": str(10**9)}
         redis = None
@@ -439,6 +494,7 @@ def main() -> None:
                 started = time.perf_counter()
                 seed_flights(operator_id, fleet, stored, flights)
                 seed_s[flights], stored = time.perf_counter() - started, flights
+                cpu_ms[flights] = cpu_per_request(paths, key)
                 port = free_port()
                 api = start_api(env, port, workers)
                 try:
@@ -479,6 +535,13 @@ def main() -> None:
             f"{r['errors']:>4} {r['p50_ms']:>7.1f} {r['p99_ms']:>7.1f} {r['throughput_rps']:>6.0f} "
             f"{r['p99_vs_baseline']:>8.2f} {growth}  {verdict}"
         )
+    print(
+        f"\nCPU ms per request, in-process, one client ({'SQLite included' if url.startswith('sqlite') else 'PostgreSQL not included'})"
+    )
+    print(f"{'endpoint':<52} " + " ".join(f"{n:>8}" for n in FLIGHTS) + f" {'10k/1k':>7}")
+    for name in paths:
+        row = [cpu_ms[n][name] for n in FLIGHTS]
+        print(f"{name:<52} " + " ".join(f"{v:>8.2f}" for v in row) + f" {row[-1] / row[0]:>7.2f}")
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(
         json.dumps(
@@ -490,6 +553,7 @@ def main() -> None:
                 "api_processes": workers,
                 "db_pool_size": settings.db_pool_size,
                 "seeding_s": seed_s,
+                "cpu_ms_per_request": cpu_ms,
                 "database": "sqlite" if url.startswith("sqlite") else "postgresql",
                 "p99_goal_ms_at_50_clients": P99_GOAL_MS,
                 "rows": rows,

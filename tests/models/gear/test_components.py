@@ -145,7 +145,12 @@ def test_end_stops_act_only_beyond_the_travel():
             assert sa.limit_force(stroke, rate) == 0.0
     assert sa.limit_force(-0.001, 0.0) == pytest.approx(-p.stop_stiffness * 0.001)
     assert sa.limit_force(p.stroke + 0.001, 0.0) == pytest.approx(p.stop_stiffness * 0.001)
-    assert sa.limit_force(-0.001, 1.0) == 0.0  # leaving the extension stop: no pull
+    # a stop pushes, never pulls: leaving it faster than k/c times the penetration (balanced) gives no force
+    leaving = 2.0 * p.stop_stiffness * 0.001 / p.stop_damping
+    assert sa.limit_force(-0.001, leaving) == 0.0
+    assert sa.limit_force(p.stroke + 0.001, -leaving) == 0.0
+    assert sa.limit_force(-0.001, 0.5) == pytest.approx(-p.stop_stiffness * 0.001 + p.stop_damping * 0.5)
+    assert sa.limit_force(p.stroke + 0.001, 0.5) == pytest.approx(p.stop_stiffness * 0.001 + p.stop_damping * 0.5)
 
 
 def tabulated(**laws) -> ShockAbsorber:

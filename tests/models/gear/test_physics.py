@@ -121,7 +121,8 @@ def test_drop_test_energy_and_efficiency():
 
 
 def test_drop_test_conserves_momentum():
-    """Vertical momentum of the whole rig changes by the impulse of ground load, lift and weight."""
+    """Vertical momentum of the whole rig changes by the impulse of ground load, lift and weight (the strut
+    force, its implicit damping term included, is internal)."""
     mass, sink, lift_ratio = 30000.0, 3.05, 0.9
     gear_model = build_drop_rig_model(MAIN, mass - gear_mass(MAIN))
     forces = GearForces(gear_model, Runway.even(), 288.15)
@@ -146,6 +147,7 @@ def test_drop_test_conserves_momentum():
         net_force.append(forces.normal_force.sum() + lift - mass * G0)
 
     integrate(GearDynamics(forces, base), q0, v0, 0.3, h, record)
+    assert not model.armature.any()  # the implicit strut damping's armature is the integrator's, gone after it
     momentum, net_force = np.array(momentum), np.array(net_force)
     assert momentum[0] == pytest.approx(-mass * sink, rel=1e-9)
     # velocity Verlet: p(t_n) = p(0) + h * sum of the mean forces of the steps (trapezoidal impulse)

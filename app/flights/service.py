@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import fcntl
 import logging
 import os
 import shutil
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -171,8 +174,9 @@ def register_upload(
         relative = storage_path(operator_id, staged.sha256, file_format)
         target = storage_dir / relative
         target.parent.mkdir(parents=True, exist_ok=True)
-        os.replace(staged.path, target)
-        moved = StoredFile(relative, target, os.stat(target).st_ino)
+        with directory_lock(target.parent):
+            os.replace(staged.path, target)
+            moved = StoredFile(relative, target, os.stat(target).st_ino)
         flight_file = FlightFile(
             operator_id=operator_id,
             sha256=staged.sha256,
@@ -227,24 +231,39 @@ class StoredFile:
     inode: int
 
 
+@contextmanager
+def directory_lock(directory: Path) -> Iterator[None]:
+    """An exclusive lock, across the API's processes, on storing or removing files in a storage directory
+    (``<operator>/<sha[:2]>``: ``flock`` on the directory itself, so no lock file is left behind)."""
+    fd = os.open(directory, os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
 def _discard_unreferenced(session: Session, moved: StoredFile | None) -> None:
     """Remove a file this upload stored if no committed row references it (its transaction failed).
 
     Kept when another upload of the same content has replaced it since (a different inode), and when
     the database cannot be asked (logged): a stored file is only ever removed when known unreferenced.
+    The check and the removal hold the directory's lock, which a concurrent upload of the same content
+    takes to move its file into place: its file is never the one removed.
     """
     if moved is None:
         return
-    try:
-        referenced = session.scalar(select(FlightFile.id).where(FlightFile.storage_path == moved.relative).limit(1))
-    except SQLAlchemyError:
-        log.warning("could not check whether %s is referenced; kept", moved.path, exc_info=True)
-        return
-    try:
-        if referenced is None and os.stat(moved.path).st_ino == moved.inode:
-            moved.path.unlink()
-    except FileNotFoundError:
-        pass
+    with directory_lock(moved.path.parent):
+        try:
+            referenced = session.scalar(select(FlightFile.id).where(FlightFile.storage_path == moved.relative).limit(1))
+        except SQLAlchemyError:
+            log.warning("could not check whether %s is referenced; kept", moved.path, exc_info=True)
+            return
+        try:
+            if referenced is None and os.stat(moved.path).st_ino == moved.inode:
+                moved.path.unlink()
+        except FileNotFoundError:
+            pass
 
 
 def check_storage(

@@ -19,6 +19,19 @@ from app.processing.queue import use_broker
 
 ROOT = Path(__file__).resolve().parents[2]
 WORKER_READY_TIMEOUT_S = 60.0
+WORKER_COMMAND = [
+    sys.executable,
+    "-m",
+    "celery",
+    "-A",
+    "worker.celery_app",
+    "worker",
+    "--pool=solo",
+    "--loglevel=INFO",
+    "--without-mingle",
+    "--without-gossip",
+    "--without-heartbeat",
+]
 
 
 @dataclass
@@ -64,19 +77,7 @@ def start_worker(settings: Settings, tmp_path: Path) -> Iterator[Callable[[], Wo
         log = tmp_path / f"worker-{len(started)}.log"
         with log.open("wb") as sink:
             process = start_child(
-                [
-                    sys.executable,
-                    "-m",
-                    "celery",
-                    "-A",
-                    "worker.celery_app",
-                    "worker",
-                    "--pool=solo",
-                    "--loglevel=INFO",
-                    "--without-mingle",
-                    "--without-gossip",
-                    "--without-heartbeat",
-                ],
+                WORKER_COMMAND,
                 env=os.environ,
                 cwd=ROOT,
                 stdout=sink,

@@ -194,14 +194,15 @@ RECOMPUTE_STEPS: JobSteps[list[int], list[int]] = JobSteps(
 
 
 def components_affected_by_entry(session: Session, entry: LogCardEntry) -> set[int]:
-    """Components whose attributed landings a new log-card entry may change: its own, and every
-    component with an entry at the gear positions it (or the entry it supersedes) names."""
-    positions = {entry.gear_position_id}
+    """Components whose attributed landings or cycles since new a new log-card entry may change: its own,
+    and every component with an entry on the aircraft it (or the entry it supersedes) names (the entry's
+    aircraft-cycle reading counts for every component fitted there)."""
+    aircraft = {entry.aircraft_id}
     if entry.supersedes_id is not None:
         replaced = session.get_one(LogCardEntry, entry.supersedes_id)
-        positions.add(replaced.gear_position_id)
+        aircraft.add(replaced.aircraft_id)
     others = session.scalars(
-        select(LogCardEntry.component_id).where(LogCardEntry.gear_position_id.in_(positions)).distinct()
+        select(LogCardEntry.component_id).where(LogCardEntry.aircraft_id.in_(aircraft)).distinct()
     ).all()
     return {entry.component_id, *others}
 

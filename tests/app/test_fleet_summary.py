@@ -85,3 +85,38 @@ def test_the_imputed_rate_is_the_percentile_of_the_part_numbers_landings(client,
 def _aircraft(client, tenant, registration: str) -> int:  # type: ignore[no-untyped-def]
     page = client.get("/v1/aircraft", params={"registration": registration}, headers=tenant.headers).json()
     return page["items"][0]["id"]
+
+
+def test_a_cycle_reading_on_one_strut_reaches_the_other_struts_of_the_aircraft(  # type: ignore[no-untyped-def]
+    client, tenant, settings, db_session
+) -> None:
+    from app.db import get_sessionmaker
+    from app.processing.jobs import run_job
+    from app.processing.service import RECOMPUTE_STEPS
+    from tests.app.test_processing_api import recompute_jobs
+
+    fleet = Fleet(db_session, tenant.operator_id, settings.resolved_storage_dir)
+    left, right = fleet.component("L"), fleet.component("R")
+
+    def log(component, event: str, position: str, at, cycles: int) -> None:  # type: ignore[no-untyped-def]
+        entry = {"event": event, "aircraft_id": fleet.aircraft.id, "position": position, "aircraft_cycles": cycles}
+        url = f"/v1/components/{component.id}/log-card"
+        client.post(url, json={**entry, "performed_at": at.isoformat()}, headers=tenant.headers).raise_for_status()
+
+    def run_recomputes() -> None:
+        for job in recompute_jobs(db_session):
+            if job.status == "queued":
+                assert run_job(get_sessionmaker(), RECOMPUTE_STEPS, job.id, "t-1") == "succeeded"
+
+    log(left, "install", "MLG-L", T0 - timedelta(days=1), 0)
+    log(right, "install", "MLG-R", T0 - timedelta(days=1), 0)
+    run_recomputes()
+    log(left, "remove", "MLG-L", T0 + timedelta(hours=5), 10)  # the aircraft has flown 10 cycles: the right strut too
+    assert {job.component_id for job in recompute_jobs(db_session) if job.status == "queued"} == {left.id, right.id}
+    run_recomputes()
+    body = client.get(f"/v1/components/{right.id}/fatigue", headers=tenant.headers).raise_for_status().json()
+    assert body["fatigue"]["cycles_since_new"] == 10
+    assert (body["fatigue"]["coverage"]["log_card_cycles"], body["fatigue"]["coverage"]["landings_without_data"]) == (
+        10,
+        10,
+    )

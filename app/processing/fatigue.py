@@ -5,11 +5,13 @@ attributes to it (observed at the gear position it was fitted to, between its in
 removal, half-open as :func:`app.fleet.service.installation_in_force`), taken in touchdown order
 and streamed through :meth:`FatigueModel.flight`. :func:`sync_component` makes the stored rows
 equal that function: it compares the attributed landings with the stored contributions, keeps
-the common prefix, and replays the rest from the last checkpoint inside the prefix (a flight in
-order replays one landing; a late flight replays from its place; a log-card correction from the
-first landing it moves). It runs under the component's row lock, so two workers never race on
-a component, and re-running it changes nothing: a retried, duplicated or reordered delivery
-leaves exactly the in-order result.
+the common prefix, and replays the rest from the last checkpoint inside the prefix: a flight in
+order replays one landing; a flight a few places late (two workers finishing out of order)
+replays from its place, the most recent landings keeping checkpoints; a later one from the
+periodic checkpoint before its place; a log-card correction from the first landing it moves.
+It runs under the component's row lock, so two workers never race on a component, and
+re-running it changes nothing: a retried, duplicated or reordered delivery leaves exactly the
+in-order result.
 """
 
 from __future__ import annotations
@@ -30,10 +32,19 @@ from app.fleet.tables import Component
 from app.flights.tables import Flight, FlightFile
 from app.processing.engine import Versions, fatigue_model, read_loads
 from app.processing.tables import FlightObservation, ObservedGearLoads, ObservedLanding
-from models.fatigue import RainflowState, damage_rate, landing_load_history, static_axle_load
+from models.fatigue import (
+    RainflowState,
+    damage_rate,
+    landing_load_history,
+    remaining_flight_cycles,
+    static_axle_load,
+)
 
 #: a contribution every this many landings keeps the streaming state, to replay a late landing from
 CHECKPOINT_EVERY = 16
+#: the component's most recent contributions keep it too (dropped once older), so a landing that arrives
+#: a few places late replays only the landings after it
+RECENT_CHECKPOINTS = 4
 
 #: touchdowns of one aircraft closer than this are one physical landing recorded in two files (the same
 #: recording sent again compressed or in another format): an aircraft cannot land twice within a minute
@@ -117,9 +128,10 @@ def attributed_landings(session: Session, component_id: int, versions: Versions)
 
 
 def encode_checkpoint(state: RainflowState, closed_damage: np.ndarray) -> bytes:
-    """Streaming state and closed-cycle damage as compressed ``.npz`` bytes (lossless)."""
+    """Streaming state and closed-cycle damage as ``.npz`` bytes (lossless; not compressed: the residues'
+    floats shrink by a fifth for 40 times the time)."""
     buffer = io.BytesIO()
-    np.savez_compressed(buffer, residue_values=state.residue_values, offsets=state.offsets, closed=closed_damage)
+    np.savez(buffer, residue_values=state.residue_values, offsets=state.offsets, closed=closed_damage)
     return buffer.getvalue()
 
 
@@ -137,9 +149,10 @@ def sync_component(
     scatter_factor: float,
     window: int,
     checkpoint_every: int = CHECKPOINT_EVERY,
+    recent_checkpoints: int = RECENT_CHECKPOINTS,
 ) -> SyncOutcome:
     """Bring the component's damage rows under ``versions`` in line with its attributed landings (see module);
-    every ``checkpoint_every``-th landing keeps a checkpoint."""
+    every ``checkpoint_every``-th landing and the ``recent_checkpoints`` latest keep a checkpoint."""
     lock_components(session, [component_id])
     model_version = versions.model_version
     desired = attributed_landings(session, component_id, versions)
@@ -196,6 +209,20 @@ def sync_component(
             contribution.sequence >= start,
         )
     )
+    n = len(desired)
+    recent_from = n - recent_checkpoints
+    # checkpoints kept as recent that are no longer among the latest (periodic ones stay)
+    session.execute(
+        update(contribution)
+        .where(
+            contribution.component_id == component_id,
+            contribution.model_version == model_version,
+            contribution.sequence < min(start, recent_from),
+            contribution.sequence >= len(existing) - recent_checkpoints,
+            (contribution.sequence + 1) % checkpoint_every != 0,
+        )
+        .values(checkpoint=None)
+    )
     increments = [row.damage_increment for row in existing[:start]]
     previous = existing[start - 1].d_lg if start else 0.0
     for sequence, landing in enumerate(desired[start:], start):
@@ -220,25 +247,31 @@ def sync_component(
                 damage_increment=increments[-1],
                 d_lg=assessment.gear_damage,
                 fatigue_index=assessment.remaining.fatigue_index,
-                checkpoint=encode_checkpoint(state, closed) if (sequence + 1) % checkpoint_every == 0 else None,
+                checkpoint=(
+                    encode_checkpoint(state, closed)
+                    if (sequence + 1) % checkpoint_every == 0 or sequence >= recent_from
+                    else None
+                ),
             )
         )
-    n = len(desired)
     rate = damage_rate(np.maximum(increments, 0.0), window) if n else 1.0
-    final = model.assess(closed, state, flight_cycles=n, scatter_factor=scatter_factor, damage_rate=rate)
+    if n == start:  # nothing replayed (landings only went away)
+        assessment = model.assess(closed, state, flight_cycles=n, scatter_factor=scatter_factor)
+    # the last landing's assessment is the component's; only the damage rate is new
+    remaining = remaining_flight_cycles(assessment.gear_damage, n, scatter_factor, rate)
     result = FatigueResult(
         component_id=component_id,
         model_version=model_version,
         flight_cycles=n,
-        d_lg=final.gear_damage,
-        fatigue_index=final.remaining.fatigue_index,
+        d_lg=assessment.gear_damage,
+        fatigue_index=remaining.fatigue_index,
         scatter_factor=scatter_factor,
         damage_rate=rate,
-        remaining_useful_life=final.remaining.remaining_useful_life,
-        remaining_flight_cycles=final.remaining.remaining_flight_cycles,
-        remaining_reason=final.remaining.reason,
-        governing_hot_spot=final.governing_hot_spot if n else None,
-        governing_plane_deg=final.governing_plane_deg if n else None,
+        remaining_useful_life=remaining.remaining_useful_life,
+        remaining_flight_cycles=remaining.remaining_flight_cycles,
+        remaining_reason=remaining.reason,
+        governing_hot_spot=assessment.governing_hot_spot if n else None,
+        governing_plane_deg=assessment.governing_plane_deg if n else None,
         coverage=coverage(n),
         provenance=versions.as_json(),
     )

@@ -20,7 +20,7 @@ from app.fatigue.tables import ComponentFatigueState, DamageContribution, Fatigu
 from app.fleet.tables import Aircraft, Component, GearPosition, LogCardEntry
 from app.flights.tables import Flight, FlightFile
 from app.processing.engine import current_versions, fatigue_model, save_loads
-from app.processing.fatigue import sync_component
+from app.processing.fatigue import decode_checkpoint, sync_component
 from app.processing.tables import FlightObservation, ObservedGearLoads, ObservedLanding
 from models.fatigue import landing_load_history, static_axle_load
 
@@ -151,11 +151,19 @@ class Fleet:
         self.loads[landing.id] = loads
         return landing
 
-    def sync(self, component: Component):  # type: ignore[no-untyped-def]
-        """Sync and commit as :func:`app.processing.service.sync` does, at this test's checkpoint step."""
+    def sync(self, component: Component, recent_checkpoints: int = 0):  # type: ignore[no-untyped-def]
+        """Sync and commit as :func:`app.processing.service.sync` does, at this test's checkpoint step (and
+        by default no recent checkpoints, so a late landing replays from a periodic one)."""
         versions = current_versions()
         outcome = sync_component(
-            self.session, component.id, versions, self.storage_dir, 3.0, 50, checkpoint_every=CHECKPOINT_EVERY
+            self.session,
+            component.id,
+            versions,
+            self.storage_dir,
+            3.0,
+            50,
+            checkpoint_every=CHECKPOINT_EVERY,
+            recent_checkpoints=recent_checkpoints,
         )
         refresh_read_summaries(self.session, [component.id], versions.model_version)
         self.session.commit()
@@ -230,6 +238,38 @@ def test_flights_arriving_in_any_order_give_the_in_order_result(fleet: Fleet, db
     assert state.rainflow_state == state_truth.to_json()
     history = db_session.scalars(select(DamageContribution).order_by(DamageContribution.sequence)).all()
     assert [c.landing_id for c in history] == [landing.id for landing in landings]
+
+
+@pytest.mark.parametrize("late_by", [1, 2, 3])
+def test_a_landing_a_few_places_late_replays_from_a_recent_checkpoint(fleet: Fleet, db_session, late_by) -> None:
+    """Two workers finishing out of order: the late landing replays itself and the ones after it only, the
+    result equals in-order processing, and only the periodic and the most recent contributions keep a checkpoint."""
+    recent = 3
+    gear = fleet.component("S1")
+    fleet.entry(gear, "install", T0 - timedelta(days=1), 0)
+    late = N_LANDINGS - late_by
+    replayed = []
+    for index in [*range(late), *range(late + 1, N_LANDINGS), late]:
+        fleet.landing(index)
+        replayed.append(fleet.sync(gear, recent_checkpoints=recent).replayed)
+    assert replayed[:-1] == [1] * (N_LANDINGS - 1)
+    assert replayed[-1] == late_by  # itself and the landings after it, from the checkpoint just before it
+    landings = db_session.scalars(select(ObservedLanding).order_by(ObservedLanding.touchdown_at)).all()
+    state_truth, _, truth = offline([fleet.loads[landing.id] for landing in landings])
+    state, result = stored(db_session, gear)
+    assert result.d_lg == pytest.approx(truth.gear_damage, rel=1e-12)
+    assert state.rainflow_state == state_truth.to_json()
+    kept = db_session.scalars(
+        select(DamageContribution.sequence)
+        .where(DamageContribution.checkpoint.is_not(None))
+        .order_by(DamageContribution.sequence)
+    ).all()
+    periodic = [s for s in range(N_LANDINGS) if (s + 1) % CHECKPOINT_EVERY == 0]
+    assert kept == sorted({*periodic, *range(N_LANDINGS - recent, N_LANDINGS)})
+    blob = db_session.scalar(select(DamageContribution.checkpoint).where(DamageContribution.sequence == late - 1))
+    checkpoint_state, _ = decode_checkpoint(blob)
+    prefix_state, _, _ = offline([fleet.loads[landing.id] for landing in landings[:late]])
+    np.testing.assert_array_equal(checkpoint_state.residue_values, prefix_state.residue_values)
 
 
 def test_damage_follows_the_serial_number_through_a_swap_and_a_correction(fleet: Fleet, db_session) -> None:

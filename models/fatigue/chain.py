@@ -112,6 +112,7 @@ class FatigueModel:
     load_cases: Mapping[str, LoadCase] | None = None
     sn_curves: tuple[SNCurve, ...] = field(init=False, repr=False, compare=False)
     _plane_weights: np.ndarray = field(init=False, repr=False, compare=False)
+    _curve_runs: tuple[tuple[int, int, Material, SNCurve], ...] = field(init=False, repr=False, compare=False)
     _buffers: threading.local = field(init=False, repr=False, compare=False, default_factory=threading.local)
 
     def __post_init__(self) -> None:
@@ -121,7 +122,14 @@ class FatigueModel:
         angles = plane_angles(self.plane_step_deg)
         weights = plane_unit_stress(self.hot_spots.unit_stress, angles)
         object.__setattr__(self, "_plane_weights", weights.reshape(-1, weights.shape[-1]))
-        object.__setattr__(self, "sn_curves", tuple(curve for _, curve in self._hot_spot_curves()))
+        curves = self._hot_spot_curves()
+        object.__setattr__(self, "sn_curves", tuple(curve for _, curve in curves))
+        # consecutive hot spots on one material and curve: their cycles are one slice, damaged in one go
+        starts = [i for i in range(len(curves)) if i == 0 or curves[i] != curves[i - 1]]
+        runs = tuple(
+            (a, b, self.materials[curves[a][0]], curves[a][1]) for a, b in zip(starts, [*starts[1:], len(curves)])
+        )
+        object.__setattr__(self, "_curve_runs", runs)
 
     def _hot_spot_curves(self) -> list[tuple[str, SNCurve]]:
         """(material name, S-N curve) of every hot spot under ``sn_basis``."""
@@ -209,26 +217,26 @@ class FatigueModel:
             order = np.argsort(channel, kind="stable")
             cycles = Cycles(*(getattr(cycles, f).take(order) for f in Cycles.__dataclass_fields__))
             channel = cycles.channel
-        # each hot spot's channels are consecutive: its cycles are one slice
+        # a run of hot spots has consecutive channels: its cycles are one slice
         bounds = np.searchsorted(channel, np.arange(n_hot_spots + 1) * n_planes).tolist()
-        damage = np.zeros((n_hot_spots, n_planes))
-        for spot, (name, sn_curve) in enumerate(zip(self.hot_spots.materials, self.sn_curves)):
-            mine = slice(bounds[spot], bounds[spot + 1])
+        damage = np.zeros(n_hot_spots * n_planes)
+        for first, stop, material, sn_curve in self._curve_runs:
+            mine = slice(bounds[first], bounds[stop])
             if mine.start == mine.stop:
                 continue
             amplitude = equivalent_amplitude(
                 0.5 * cycles.stress_range[mine],
                 cycles.mean_stress[mine],
-                self.materials[name],
+                material,
                 self.mean_stress_method,
                 self.compressive_mean,
             )
-            damage[spot] = np.bincount(
-                channel[mine] - spot * n_planes,
+            damage[first * n_planes : stop * n_planes] = np.bincount(
+                channel[mine] - first * n_planes,
                 weights=sn_curve.damage(amplitude, cycles.count[mine]),
-                minlength=n_planes,
+                minlength=(stop - first) * n_planes,
             )
-        return damage
+        return damage.reshape(self.shape)
 
     def flight(
         self,

@@ -3,7 +3,10 @@
 1. Throughput: synthetic flights (``models.synth``, generated once into ``bench/results/pipeline-flights``)
    are uploaded over HTTP (the real app in-process) and processed by ``gearlife worker`` with 1 and 2
    worker processes (prefork concurrency) to ``processed``: observer, damage, results. Two warm-up
-   flights per run first (numba compiles in each process), then the timed batch.
+   flights per run first (numba compiles in each process), then the timed batch. Before it, the same
+   flights run in this process (no Celery) with every stage of the worker's job timed: CPU of the job's
+   thread and wall per flight (decode, observer, damage per component and inside it the fatigue model,
+   loads files, checkpoints, life counters; claim, commit and heartbeats).
 2. Latency: the database is seeded directly with ``--aircraft`` aircraft, two main-gear components
    each and ``--stored-flights`` processed flights (observation, landing, gear loads, damage rows),
    then ``--clients`` concurrent clients call the per-gear, per-component, fleet, history and flight
@@ -161,6 +164,41 @@ def wait_processed(flight_ids: list[int], timeout: float) -> None:
             time.sleep(0.1)
 
 
+def install_main_gears(client) -> int:  # noqa: ANN001 - a TestClient
+    """An aircraft with a component installed at each main-gear position; returns the aircraft id."""
+    aircraft = client.post("/v1/aircraft", json={"registration": "D-AGLA", "msn": "1", "aircraft_type": "A320"}).json()[
+        "id"
+    ]
+    for position in MAIN_GEAR:
+        component = client.post(
+            "/v1/components",
+            json={"part_number": "201", "serial_number": position, "life_limit_cycles": 60000},
+        ).json()["id"]
+        client.post(
+            f"/v1/components/{component}/log-card",
+            json={
+                "event": "install",
+                "aircraft_id": aircraft,
+                "position": position,
+                "performed_at": "2025-12-01T08:00:00+00:00",
+                "aircraft_cycles": 0,
+            },
+        ).raise_for_status()
+    return aircraft
+
+
+def upload(client, aircraft: int, paths: list[Path]) -> list[int]:  # noqa: ANN001 - a TestClient
+    """Upload the files in order; returns their flight ids."""
+    ids = []
+    for path in paths:
+        with path.open("rb") as fh:
+            response = client.post(
+                f"/v1/aircraft/{aircraft}/flights", files={"file": (path.name, fh, "application/x-hdf5")}
+            )
+        ids.append(response.raise_for_status().json()["flight_id"])
+    return ids
+
+
 def throughput(paths: list[Path], workers: int, postgres: bool) -> dict:
     """Flights per minute with ``workers`` worker processes (after two warm-up flights)."""
     from fastapi.testclient import TestClient
@@ -182,45 +220,114 @@ def throughput(paths: list[Path], workers: int, postgres: bool) -> dict:
         try:
             with TestClient(create_app()) as client:
                 client.headers["X-API-Key"] = key
-                aircraft = client.post(
-                    "/v1/aircraft", json={"registration": "D-AGLA", "msn": "1", "aircraft_type": "A320"}
-                ).json()["id"]
-                for position in MAIN_GEAR:
-                    component = client.post(
-                        "/v1/components",
-                        json={"part_number": "201", "serial_number": position, "life_limit_cycles": 60000},
-                    ).json()["id"]
-                    client.post(
-                        f"/v1/components/{component}/log-card",
-                        json={
-                            "event": "install",
-                            "aircraft_id": aircraft,
-                            "position": position,
-                            "performed_at": "2025-12-01T08:00:00+00:00",
-                            "aircraft_cycles": 0,
-                        },
-                    ).raise_for_status()
-
-                def send(batch: list[Path]) -> list[int]:
-                    ids = []
-                    for path in batch:
-                        with path.open("rb") as fh:
-                            response = client.post(
-                                f"/v1/aircraft/{aircraft}/flights",
-                                files={"file": (path.name, fh, "application/x-hdf5")},
-                            )
-                        ids.append(response.raise_for_status().json()["flight_id"])
-                    return ids
-
+                aircraft = install_main_gears(client)
                 warm, timed = paths[:2], paths[2:]
-                wait_processed(send(warm), timeout=600)
+                wait_processed(upload(client, aircraft, warm), timeout=600)
                 start = time.perf_counter()
-                wait_processed(send(timed), timeout=1800)
+                wait_processed(upload(client, aircraft, timed), timeout=1800)
                 elapsed = time.perf_counter() - start
         finally:
             worker.terminate()
             worker.wait(timeout=60)
     return {"workers": workers, "flights": len(timed), "seconds": elapsed, "flights_per_min": 60 * len(timed) / elapsed}
+
+
+class StageClock:
+    """CPU (this thread) and wall time spent in named stages, inclusive of the stages they call."""
+
+    def __init__(self) -> None:
+        self.cpu: dict[str, float] = {}
+        self.wall: dict[str, float] = {}
+
+    def timed(self, name: str, function):  # noqa: ANN001, ANN201 - wraps any callable
+        def run(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+            cpu, wall = time.thread_time(), time.perf_counter()
+            try:
+                return function(*args, **kwargs)
+            finally:
+                self.cpu[name] = self.cpu.get(name, 0.0) + time.thread_time() - cpu
+                self.wall[name] = self.wall.get(name, 0.0) + time.perf_counter() - wall
+
+        return run
+
+
+#: (stage, module, attribute) wrapped by :func:`stage_profile`; indented names are inside the one above
+PROFILED = (
+    ("job: claim", "app.processing.jobs", "claim_job"),
+    ("  decode file", "app.processing.observation", "read_flight_file"),
+    ("  observer (+ loads files written)", "app.processing.observation", "observe_flight"),
+    ("  record observation", "app.processing.service", "record_observation"),
+    ("  damage: sync per component", "app.processing.service", "sync_component"),
+    ("    fatigue model: flight", "models.fatigue.chain", "FatigueModel.flight"),
+    ("    fatigue model: assess", "models.fatigue.chain", "FatigueModel.assess"),
+    ("    loads files read", "app.processing.fatigue", "read_loads"),
+    ("    checkpoint encode", "app.processing.fatigue", "encode_checkpoint"),
+    ("    life counters", "app.processing.fatigue", "refresh_life_counters"),
+    ("  read summaries", "app.processing.service", "refresh_read_summaries"),
+    ("job: heartbeat beats (thread)", "app.processing.jobs", "beat"),
+)
+
+
+def stage_profile(paths: list[Path], postgres: bool) -> dict:
+    """Per-flight time of each stage of the worker's job, run in this process (no Celery) on the uploaded
+    flights in order after two warm-up flights: CPU of the job's thread and wall, ms per flight."""
+    import importlib
+    from dataclasses import replace
+
+    from fastapi.testclient import TestClient
+
+    from app.db import get_sessionmaker
+    from app.main import create_app
+    from app.processing.jobs import run_job
+    from app.processing.observation import INPUT_ERRORS
+    from app.processing.service import PROCESS_FLIGHT_STEPS, flight_job
+
+    with tempfile.TemporaryDirectory() as tmp, environment(Path(tmp), postgres):
+        _, key = api_key()
+        with TestClient(create_app()) as client:
+            client.headers["X-API-Key"] = key
+            ids = upload(client, install_main_gears(client), paths)  # published; no worker consumes them
+        sessions = get_sessionmaker()
+        with sessions() as session:
+            jobs = [flight_job(session, flight_id).id for flight_id in ids]
+        clock = StageClock()
+        steps = replace(
+            PROCESS_FLIGHT_STEPS,
+            load=clock.timed("job: load inputs", PROCESS_FLIGHT_STEPS.load),
+            compute=clock.timed("job: compute (outside a transaction)", PROCESS_FLIGHT_STEPS.compute),
+            record=clock.timed("job: record (in the closing transaction)", PROCESS_FLIGHT_STEPS.record),
+        )
+        for job in jobs[:2]:  # warm-up: numba, caches
+            run_job(sessions, PROCESS_FLIGHT_STEPS, job, f"bench-{job}", INPUT_ERRORS)
+        patched = []
+        for name, module_name, attribute in PROFILED:
+            owner = importlib.import_module(module_name)
+            *path, leaf = attribute.split(".")
+            for part in path:
+                owner = getattr(owner, part)
+            if hasattr(owner, leaf):
+                patched.append((owner, leaf, getattr(owner, leaf)))
+                setattr(owner, leaf, clock.timed(name, getattr(owner, leaf)))
+        try:
+            total = clock.timed("job, whole (run_job)", run_job)
+            outcomes = [total(sessions, steps, job, f"bench-{job}", INPUT_ERRORS) for job in jobs[2:]]
+        finally:
+            for owner, leaf, original in patched:
+                setattr(owner, leaf, original)
+    if any(outcome != "succeeded" for outcome in outcomes):
+        raise RuntimeError(f"profiled jobs: {outcomes}")
+    n = len(jobs) - 2
+    order = ["job, whole (run_job)", "job: claim", "job: load inputs", "job: compute (outside a transaction)"]
+    order += [name for name, *_ in PROFILED[1:3]] + ["job: record (in the closing transaction)"]
+    order += [name for name, *_ in PROFILED[3:]]
+    return {
+        "flights": n,
+        "stages_ms_per_flight": {
+            name: {"cpu": 1e3 * clock.cpu[name] / n, "wall": 1e3 * clock.wall[name] / n}
+            for name in order
+            if name in clock.cpu
+        },
+    }
 
 
 # ---------------------------------------------------------------- latency
@@ -526,12 +633,21 @@ def main() -> None:
     parser.add_argument("--requests", type=int, default=3000, help="timed requests per latency run")
     parser.add_argument("--skip-throughput", action="store_true")
     parser.add_argument("--skip-latency", action="store_true")
+    parser.add_argument("--skip-profile", action="store_true", help="no per-stage profile of the worker's job")
     parser.add_argument("--backend", choices=("auto", "postgres", "sqlite"), default="auto")
     args = parser.parse_args()
     postgres = args.backend == "postgres" or (args.backend == "auto" and reachable())
     backend = "PostgreSQL + Redis" if postgres else "SQLite + embedded Redis"
     results: dict = {"backend": backend, "cpu_count": os.cpu_count()}
     RESULTS.mkdir(parents=True, exist_ok=True)
+
+    if not args.skip_profile:
+        profile = stage_profile(synth_flights(args.flights), postgres)
+        results["stage_profile"] = profile
+        print(f"\nworker stages, in process (no Celery), {profile['flights']} flights in order, {backend}")
+        print(f"{'stage (ms per flight)':<46} {'cpu':>8} {'wall':>8}")
+        for name, ms in profile["stages_ms_per_flight"].items():
+            print(f"{name:<46} {ms['cpu']:>8.1f} {ms['wall']:>8.1f}")
 
     if not args.skip_throughput:
         paths = synth_flights(args.flights)

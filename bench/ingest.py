@@ -9,6 +9,10 @@ the call (``VmHWM`` after resetting it, so allocations outside Python count too)
 the file, and one parse per file in the worker (``read_flight_file``). The baseline, measured in
 the same run, is a whole-file parse of the same CSV into a table (``pandas.read_csv``), as a
 reader that holds the text's table in memory does.
+
+Second table: the worker's read of a full recorder file (the observer's channels plus
+``OTHER_PARAMETERS`` others at 4 Hz, as an FDA file from a QAR holds, HDF5) decoding every parameter
+(before) against only the observer's channels (``parameters=``, what the worker does), same run.
 """
 
 from __future__ import annotations
@@ -69,6 +73,58 @@ def flight(seconds: int) -> FlightData:
     return out
 
 
+OTHER_PARAMETERS = 300  # recorded parameters the observer does not use (engines, systems, discretes...)
+
+
+def full_recorder_flight(seconds: int) -> FlightData:
+    """:func:`flight` (observer channels) plus ``OTHER_PARAMETERS`` parameters at 4 Hz."""
+    rng = np.random.default_rng(1)
+    out = flight(seconds)
+    for k in range(OTHER_PARAMETERS):
+        out.add(Parameter(f"Recorded Parameter {k:03d}", rng.standard_normal(seconds * 4), 4.0, 0.0, ""))
+    return out
+
+
+def worker_channel_rows(scratch: Path, seconds: int) -> list[dict[str, object]]:
+    """Peak RSS and time of the worker's read of a full recorder file: every parameter, then the observer's."""
+    from app.processing.observation import observer_channels
+
+    channels = observer_channels()
+    record = full_recorder_flight(seconds)
+    small = full_recorder_flight(60)
+    path, tiny = scratch / "full.h5", scratch / "full-tiny.h5"
+    write_hdf5(record, path)
+    write_hdf5(small, tiny)
+    cases = {
+        "every parameter (before)": "read_flight_file({path!r})",
+        "observer's channels (parameters=)": f"read_flight_file({{path!r}}, parameters={channels!r})",
+    }
+    rows = []
+    for label, call in cases.items():
+        peak, elapsed = run_case(call, path, tiny)
+        rows.append(
+            {
+                "case": label,
+                "file_mb": path.stat().st_size / 1e6,
+                "parameters": len(record.parameters),
+                "samples": sum(p.data.size for p in record.parameters.values()),
+                "peak_rss_mb": peak,
+                "seconds": elapsed,
+            }
+        )
+    before = rows[0]
+    print(f"\nworker read of a {seconds} s full recorder file ({before['parameters']} parameters, HDF5)")
+    print(f"{'case':36} {'file MB':>8} {'peak RSS MB':>12} {'s':>7} {'RSS vs before':>14} {'time vs before':>15}")
+    for r in rows:
+        r["rss_ratio"] = float(r["peak_rss_mb"]) / float(before["peak_rss_mb"])  # type: ignore[arg-type]
+        r["time_ratio"] = float(r["seconds"]) / float(before["seconds"])  # type: ignore[arg-type]
+        print(
+            f"{r['case']:36} {r['file_mb']:8.1f} {r['peak_rss_mb']:12.1f} {r['seconds']:7.2f} "
+            f"{r['rss_ratio']:13.2f}x {r['time_ratio']:14.2f}x"
+        )
+    return rows
+
+
 def run_case(call: str, path: Path, tiny: Path) -> tuple[float, float]:
     """(peak MB above the RSS before the call, seconds) of ``call`` in a fresh interpreter."""
     code = CASE.format(root=str(ROOT), call=call.format(path=str(path)), warm=call.format(path=str(tiny)))
@@ -108,6 +164,7 @@ def main() -> None:
                             "seconds": elapsed,
                         }
                     )
+        worker_rows = worker_channel_rows(Path(scratch), seconds=7200)
     baseline = {r["file_mb"]: r["peak_rss_mb"] for r in rows if r["case"].startswith("baseline")}
     print(f"{'format':8} {'file MB':>8} {'case':46} {'peak RSS MB':>12} {'vs baseline':>12} {'s':>7}")
     for r in rows:
@@ -118,7 +175,9 @@ def main() -> None:
             f"{r['format']:8} {r['file_mb']:8.1f} {r['case']:46} {r['peak_rss_mb']:12.1f} {ratio:>12} {r['seconds']:7.2f}"
         )
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps({"python": platform.python_version(), "rows": rows}, indent=2) + "\n")
+    RESULTS.write_text(
+        json.dumps({"python": platform.python_version(), "rows": rows, "worker_channels": worker_rows}, indent=2) + "\n"
+    )
     print(f"wrote {RESULTS.relative_to(ROOT)}")
 
 

@@ -26,7 +26,7 @@ import shutil
 import subprocess
 import time
 from pathlib import Path
-from typing import TypeVar
+from typing import Any, TypeVar, overload
 
 import redis
 import redis.asyncio
@@ -69,7 +69,11 @@ def redis_server_executable(preferred: str | None = None) -> str:
 Client = TypeVar("Client", redis.Redis, redis.asyncio.Redis)
 
 
-def broker_client(url: str, client: type[Client] = redis.Redis) -> Client:  # type: ignore[assignment]
+@overload
+def broker_client(url: str) -> redis.Redis: ...
+@overload
+def broker_client(url: str, client: type[Client]) -> Client: ...
+def broker_client(url: str, client: Any = redis.Redis) -> Any:  # the overloads above type the callers
     """A redis-py client (``client``: ``redis.Redis``, or ``redis.asyncio.Redis`` for the event loop) for a
     kombu broker URL (``redis://`` or ``redis+socket://[:password@]/path``)."""
     if url.startswith("redis+socket://"):

@@ -85,10 +85,10 @@ def make_engine(url: str) -> Engine:
     """Engine for ``url`` with the configured pool; SQLite gets foreign keys on, WAL and a busy timeout for
     concurrent writers."""
     if url.startswith("sqlite"):
-        database = make_url(url).database
-        on_disk = bool(database) and database != ":memory:"
+        database = make_url(url).database or ""
+        on_disk = database not in ("", ":memory:")
         if on_disk:
-            Path(database).parent.mkdir(parents=True, exist_ok=True)  # type: ignore[arg-type]
+            Path(database).parent.mkdir(parents=True, exist_ok=True)
         engine = create_engine(
             url, connect_args={"check_same_thread": False, "timeout": 30}, **(pool_options() if on_disk else {})
         )

@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 _PR_SET_PDEATHSIG = 1
 #: resolved in the parent, so the forked child only makes the call (no dynamic loading after fork)
@@ -19,7 +20,7 @@ def die_with_parent() -> None:
         _prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
-def start_child(args: Sequence[str], env: Mapping[str, str] | None = None, **popen: object) -> subprocess.Popen[bytes]:
+def start_child(args: Sequence[str], env: Mapping[str, str] | None = None, **popen: Any) -> subprocess.Popen[bytes]:
     """Start ``args`` in its own session (a terminal's Ctrl-C reaches only the parent, which stops
     its children in order) and tied to the parent's life."""
     return subprocess.Popen(
@@ -28,7 +29,7 @@ def start_child(args: Sequence[str], env: Mapping[str, str] | None = None, **pop
         start_new_session=True,
         preexec_fn=die_with_parent,
         **popen,
-    )  # type: ignore[call-overload]
+    )
 
 
 def stop_child(process: subprocess.Popen[bytes], timeout: float = 30.0) -> int:

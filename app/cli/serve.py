@@ -76,9 +76,10 @@ class StopRequest:
 
 
 class Supervised:
-    """One child kept running: started by ``start``, restarted with exponential backoff when it exits."""
+    """One child kept running: started by ``start``, restarted with exponential backoff when it exits
+    (``start`` returns None for a server found already answering, which is not ours to watch)."""
 
-    def __init__(self, name: str, start: Callable[[], subprocess.Popen[bytes]]) -> None:
+    def __init__(self, name: str, start: Callable[[], subprocess.Popen[bytes] | None]) -> None:
         self.name = name
         self._start = start
         self.process: subprocess.Popen[bytes] | None = None
@@ -174,7 +175,7 @@ def serve(settings: Settings, host: str, port: int, demo: bool = False) -> int:
                 data_dir=settings.embedded_redis_dir,
                 executable=settings.redis_server,
             )
-            children.append(Supervised("embedded Redis", lambda: redis.start().process))  # type: ignore[arg-type,return-value]
+            children.append(Supervised("embedded Redis", lambda: redis.start().process))
             log.info("embedded Redis on %s", settings.embedded_redis_socket)
         children.append(Supervised("worker", lambda: start_child(worker_command())))
         children.append(Supervised("api", lambda: start_child(api_command(host, port, settings.api_workers))))

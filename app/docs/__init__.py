@@ -51,6 +51,7 @@ def install_docs(app: FastAPI) -> None:
             app.openapi_schema = with_security(generate(), get_settings().api_key_header)
         return app.openapi_schema
 
+    # FastAPI documents replacing app.openapi by assignment ("Extending OpenAPI"); mypy refuses assigning a method
     app.openapi = openapi  # type: ignore[method-assign]
     app.mount(ASSETS, StaticFiles(directory=SWAGGER_UI_DIR), name="swagger-ui")
 

@@ -12,11 +12,14 @@ import tempfile
 from collections.abc import AsyncIterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import BinaryIO
+from typing import TYPE_CHECKING, BinaryIO
 
 from python_multipart.multipart import MultipartParseError, MultipartParser, MultipartState, parse_options_header
 
 from app.problems import Problem
+
+if TYPE_CHECKING:
+    from python_multipart.multipart import MultipartCallbacks
 
 FILE_FIELD = "file"
 HEAD_BYTES = 64  # enough for format detection
@@ -67,7 +70,7 @@ class _FilePartSink:
         self._writing = False
         self.done = False  # the file part has ended
 
-    def callbacks(self) -> dict[str, object]:
+    def callbacks(self) -> MultipartCallbacks:
         return {
             "on_part_begin": self._part_begin,
             "on_header_field": self._header_field,
@@ -149,7 +152,7 @@ async def stage_upload(
     try:
         with os.fdopen(fd, "wb") as out:
             sink = _FilePartSink(out, limit)
-            parser = MultipartParser(boundary, sink.callbacks())  # type: ignore[arg-type]
+            parser = MultipartParser(boundary, sink.callbacks())
             received = 0
             async for chunk in chunks:
                 received += len(chunk)

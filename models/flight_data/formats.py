@@ -101,7 +101,7 @@ def decompressed(
                     out.write(block)
         except _GZIP_ERRORS:
             raise FlightDataError("unreadable gzip file (corrupt or truncated)") from None
-        yield plain, file_format.removesuffix(".gz")  # type: ignore[misc]
+        yield plain, "hdf5" if file_format == "hdf5.gz" else "csv"
 
 
 def read_flight_file(

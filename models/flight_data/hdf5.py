@@ -21,7 +21,7 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, Literal, overload
 
 import numpy as np
 
@@ -31,6 +31,9 @@ from models.flight_data.errors import FlightDataError
 from models.flight_data.limits import ReadLimits, check_duration
 from models.flight_data.mapping import BUILTIN, ParameterMapping
 from models.flight_data.parameters import ON_GROUND_PARAMETERS, standard_name, standard_unit
+
+if TYPE_CHECKING:  # h5py is imported where a file is read (the API process does not load it otherwise)
+    import h5py
 
 #: filters built into libhdf5 that FDA-style files use (FDA writes gzip, hdfaccess/file.py:44)
 ALLOWED_FILTERS = {1: "deflate (gzip)", 2: "shuffle", 3: "fletcher32"}
@@ -103,7 +106,7 @@ def write_hdf5(flight: FlightData, path: str | Path) -> None:
 # ---------------------------------------------------------------- structure checks
 
 
-def _open(path: str | Path):  # type: ignore[no-untyped-def]
+def _open(path: str | Path) -> h5py.File:
     import h5py
 
     try:
@@ -112,7 +115,7 @@ def _open(path: str | Path):  # type: ignore[no-untyped-def]
         raise FlightDataError(UNREADABLE) from None
 
 
-def _link_names(group) -> list[bytes]:  # type: ignore[no-untyped-def]
+def _link_names(group: h5py.Group) -> list[bytes]:
     names: list[bytes] = []
     group.id.links.iterate(names.append)
     return names
@@ -133,7 +136,7 @@ def _check_dtype(dtype: np.dtype, where: str) -> None:
         _check_dtype(np.dtype(base), where)
 
 
-def _check_attributes(obj, where: str, limits: ReadLimits) -> None:  # type: ignore[no-untyped-def]
+def _check_attributes(obj: h5py.HLObject, where: str, limits: ReadLimits) -> None:
     from h5py import h5a, h5o
 
     count = h5o.get_info(obj.id).num_attrs
@@ -148,7 +151,7 @@ def _check_attributes(obj, where: str, limits: ReadLimits) -> None:  # type: ign
         _check_dtype(dtype, f"{where} attribute {attribute_name(attribute.name.decode('utf-8', 'replace'))!r}")
 
 
-def _check_dataset(dataset, where: str, limits: ReadLimits) -> None:  # type: ignore[no-untyped-def]
+def _check_dataset(dataset: h5py.Dataset, where: str, limits: ReadLimits) -> None:
     from h5py import h5d
 
     plist = dataset.id.get_create_plist()
@@ -172,7 +175,7 @@ def _check_dataset(dataset, where: str, limits: ReadLimits) -> None:  # type: ig
             raise _Refused(f"{where}: chunks of {chunk_bytes} bytes, more than {limits.max_chunk_bytes}")
 
 
-def check_structure(f, limits: ReadLimits) -> None:  # type: ignore[no-untyped-def]
+def check_structure(f: h5py.File, limits: ReadLimits) -> None:
     """Refuse a file with anything that makes libhdf5 open another file or decode without bound.
 
     Walks every object reachable from the root by hard links (each once), reading no data.
@@ -213,7 +216,7 @@ def check_structure(f, limits: ReadLimits) -> None:  # type: ignore[no-untyped-d
 # ---------------------------------------------------------------- attributes
 
 
-def _attribute(obj, key: str, where: str, limits: ReadLimits) -> Any:  # type: ignore[no-untyped-def]
+def _attribute(obj: h5py.HLObject, key: str, where: str, limits: ReadLimits) -> Any:
     """Value of attribute ``key`` (None if absent); its size is checked before it is read."""
     import h5py
     from h5py import h5a
@@ -234,7 +237,7 @@ def _attribute(obj, key: str, where: str, limits: ReadLimits) -> Any:  # type: i
     return value
 
 
-def _number(obj, key: str, where: str, limits: ReadLimits, default: float | None = None) -> float:  # type: ignore[no-untyped-def]
+def _number(obj: h5py.HLObject, key: str, where: str, limits: ReadLimits, default: float | None = None) -> float:
     value = _attribute(obj, key, where, limits)
     if value is None:
         if default is None:
@@ -246,7 +249,7 @@ def _number(obj, key: str, where: str, limits: ReadLimits, default: float | None
     return float(array.reshape(()))
 
 
-def _text(obj, key: str, where: str, limits: ReadLimits) -> str | None:  # type: ignore[no-untyped-def]
+def _text(obj: h5py.HLObject, key: str, where: str, limits: ReadLimits) -> str | None:
     value = _attribute(obj, key, where, limits)
     if isinstance(value, np.ndarray) and value.shape in ((), (1,)) and value.dtype.kind in "SUO":
         value = value.reshape(())[()]
@@ -257,7 +260,7 @@ def _text(obj, key: str, where: str, limits: ReadLimits) -> str | None:  # type:
     raise FlightDataError(f"{where}: attribute {key!r} must be text")
 
 
-def root_attributes(f, limits: ReadLimits) -> tuple[dict[str, Any], list[str]]:  # type: ignore[no-untyped-def]
+def root_attributes(f: h5py.File, limits: ReadLimits) -> tuple[dict[str, Any], list[str]]:
     """Root attributes as JSON-safe values, and a note per attribute left out (too large, not plain data)."""
     attributes: dict[str, Any] = {}
     notes: list[str] = []
@@ -277,12 +280,12 @@ def root_attributes(f, limits: ReadLimits) -> tuple[dict[str, Any], list[str]]: 
 @dataclass(frozen=True)
 class _Series:
     name: str
-    data: Any  # h5py.Dataset
-    mask: Any  # h5py.Dataset | None
+    data: h5py.Dataset
+    mask: h5py.Dataset | None
     header: ParameterHeader
 
 
-def _series(f, limits: ReadLimits, notes: list[str], mapping: ParameterMapping) -> list[_Series]:  # type: ignore[no-untyped-def]
+def _series(f: h5py.File, limits: ReadLimits, notes: list[str], mapping: ParameterMapping) -> list[_Series]:
     import h5py
 
     series = f.get("series")
@@ -323,7 +326,9 @@ def _series(f, limits: ReadLimits, notes: list[str], mapping: ParameterMapping) 
     return out
 
 
-def _values_mapping(group, name: str, where: str, limits: ReadLimits, notes: list[str]) -> dict[int, str] | None:  # type: ignore[no-untyped-def]
+def _values_mapping(
+    group: h5py.Group, name: str, where: str, limits: ReadLimits, notes: list[str]
+) -> dict[int, str] | None:
     """FDA's ``values_mapping`` (JSON object raw value -> state, file.py:713-717, keys made numbers as in
     hdfaccess/parameter.py:371-378); only integer raw values are read. A mapping that cannot be read is
     refused for a weight-on-wheels parameter and left out with a note for any other."""
@@ -345,15 +350,31 @@ def _values_mapping(group, name: str, where: str, limits: ReadLimits, notes: lis
     return mapping
 
 
-def _stated_duration(f, limits: ReadLimits) -> float | None:  # type: ignore[no-untyped-def]
+def _stated_duration(f: h5py.File, limits: ReadLimits) -> float | None:
     if "duration" not in f.attrs:
         return None
     return check_duration(_number(f, "duration", "/", limits))
 
 
-def _read(  # type: ignore[no-untyped-def]
+@overload
+def _read(
+    path: str | Path,
+    limits: ReadLimits,
+    samples: Literal[True],
+    mapping: ParameterMapping,
+    only: frozenset[str] | None = None,
+) -> FlightData: ...
+@overload
+def _read(
+    path: str | Path,
+    limits: ReadLimits,
+    samples: Literal[False],
+    mapping: ParameterMapping,
+    only: frozenset[str] | None = None,
+) -> FlightHeader: ...
+def _read(
     path: str | Path, limits: ReadLimits, samples: bool, mapping: ParameterMapping, only: frozenset[str] | None = None
-):
+) -> FlightData | FlightHeader:
     with _open(path) as f:
         try:
             check_structure(f, limits)

@@ -58,7 +58,8 @@ def fleet_gears(
         service.GearStatus | None,
         Query(
             description="exceeded: FI >= 1 or no certified life or remaining cycles left; coming_due: FI or "
-            "remaining cycles past the thresholds below; ok: neither; no_data: no component or no landing counted."
+            "remaining cycles past the thresholds below; ok: neither; no_data: no component, or no landing counted and "
+            "certified life left."
         ),
     ] = None,
     coming_due_fatigue_index: Annotated[

@@ -39,7 +39,8 @@ SortKey = Literal[
     "registration",
 ]
 #: a gear's status, as the dashboard shows it: ``exceeded`` (FI >= 1, or no certified life or remaining
-#: cycles left), ``coming_due`` (FI or remaining cycles past a threshold), ``ok``, ``no_data`` (no landing)
+#: cycles left; no certified life left also before any landing), ``coming_due`` (FI or remaining cycles past a
+#: threshold), ``ok``, ``no_data`` (no landing, certified life left)
 GearStatus = Literal["ok", "coming_due", "exceeded", "no_data"]
 
 
@@ -330,15 +331,13 @@ def status_condition(
     fatigue_index = FatigueResult.fatigue_index
     remaining = func.coalesce(ComponentFatigueState.remaining_cycles, FatigueResult.remaining_flight_cycles)
     counted = and_(Component.id.is_not(None), FatigueResult.flight_cycles > 0)
-    exceeded = or_(
-        fatigue_index >= 1,
-        ComponentFatigueState.certified_life_remaining <= 0,
-        and_(remaining.is_not(None), remaining == 0),
-    )
+    # certified life needs no flight data: spent, the gear is exceeded whether a landing is counted or not
+    life_spent = and_(Component.id.is_not(None), ComponentFatigueState.certified_life_remaining <= 0)
+    exceeded = or_(life_spent, and_(counted, or_(fatigue_index >= 1, and_(remaining.is_not(None), remaining == 0))))
     due = or_(fatigue_index >= coming_due_fatigue_index, and_(remaining.is_not(None), remaining <= coming_due_cycles))
     return {
-        "no_data": ~func.coalesce(counted, False),
-        "exceeded": and_(counted, exceeded),
+        "no_data": ~func.coalesce(or_(counted, life_spent), False),
+        "exceeded": exceeded,
         "coming_due": and_(counted, ~exceeded, due),
         "ok": and_(counted, ~exceeded, ~due),
     }[status]

@@ -120,3 +120,19 @@ def test_a_cycle_reading_on_one_strut_reaches_the_other_struts_of_the_aircraft( 
         10,
         10,
     )
+
+
+def test_a_strut_past_its_certified_life_is_exceeded_before_any_landing_is_counted(  # type: ignore[no-untyped-def]
+    client, tenant, settings, db_session
+) -> None:
+    """Certified life does not need flight data: a strut inducted past its life limit, no landing observed yet,
+    is ``exceeded``, not ``no_data`` (the dashboard's rule is the same)."""
+    fleet = Fleet(db_session, tenant.operator_id, settings.resolved_storage_dir, "D-AGLC")
+    strut = fleet.component("S9", cycles_since_new_at_induction=6000, life_limit_cycles=5000)
+    fleet.entry(strut, "install", T0 - timedelta(days=1), 0)
+    fleet.sync(strut)
+    gear = fleet_page(client, tenant, registration="D-AGLC", position="MLG-L")["items"][0]
+    assert gear["fatigue"]["certified_life_remaining"] <= 0 and gear["fatigue"]["fatigue_index"] is None
+    exceeded = fleet_page(client, tenant, status="exceeded")["items"]
+    assert [g["component_id"] for g in exceeded] == [strut.id]
+    assert strut.id not in [g["component_id"] for g in fleet_page(client, tenant, status="no_data")["items"]]

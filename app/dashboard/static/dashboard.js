@@ -68,9 +68,12 @@ function thresholds() {
   return saved || { fi: state.config.coming_due_fatigue_index, cycles: state.config.coming_due_remaining_cycles };
 }
 
-/** "exceeded" (FI >= 1 or no certified life left), "due" (over a threshold), "ok", or "none" (no result). */
+/** "exceeded" (FI >= 1 or no certified life left, the latter with or without a result), "due" (over a
+ * threshold), "ok", or "none" (no result). */
 function gearStatus(fatigue, limits = thresholds()) {
-  if (!fatigue || fatigue.fatigue_index === null || fatigue.fatigue_index === undefined) return "none";
+  if (!fatigue) return "none";
+  if ((fatigue.certified_life_remaining ?? 1) <= 0) return "exceeded";
+  if (fatigue.fatigue_index === null || fatigue.fatigue_index === undefined) return "none";
   const remaining = fatigue.remaining_cycles ?? fatigue.remaining_flight_cycles;
   if (fatigue.fatigue_index >= 1 || (fatigue.certified_life_remaining ?? 1) <= 0 || remaining === 0) return "exceeded";
   if (fatigue.fatigue_index >= limits.fi || (remaining !== null && remaining !== undefined && remaining <= limits.cycles))

@@ -9,9 +9,9 @@ predicted velocity ``v + h a`` (second order for them too).
 Choice, from the convergence study (tests/models/gear/test_physics.py, bench/synth.py): v1.2's
 semi-implicit Euler at 0.4 ms is first order, its spin-up and spring-back peaks 0.5-0.95 % off a
 run at a 1/64 step (0.2 ms: 0.45 %), and it diverged at 1 ms. Velocity Verlet at the default
-0.8 ms keeps every peak of the bench scenarios within 0.4 % of a run at 0.05 ms (3 s touchdowns,
-level, limit, one-gear, crab, drift, rebound, rough runway) with half the force evaluations; it
-stays stable at 1.2 ms (within 1-6 %).
+0.8 ms, with the strut damping linearly implicit (:meth:`GearForces.implicit_strut_damping`), keeps
+every peak of the twelve bench scenarios (3 s: level, limit, one-gear, crab, drift, rebound, rough
+runway) within 0.35 % of a run at 25 us with half the force evaluations (1 ms: within 0.5 %).
 """
 
 from __future__ import annotations

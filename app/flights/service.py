@@ -34,7 +34,7 @@ from models.flight_data import (
     detect_file_format,
     read_flight_header,
 )
-from models.flight_data.attributes import recorded_tail_number, same_registration
+from models.flight_data.attributes import recorded_tail_numbers, same_registration
 from models.flight_data.mapping import BUILTIN
 from models.flight_data.summary import FlightSummary, summarise_flight
 
@@ -114,8 +114,11 @@ def check_flight_file(
     if summary.recorded_start is not None and summary.recorded_start > utcnow() + CLOCK_SKEW:
         detail = f"{file_format}: the recording starts in the future ({summary.recorded_start.isoformat()})"
         raise Problem(422, "Unreadable flight-data file", detail, "malformed-flight-file")
-    recorded = recorded_tail_number(header.attributes)
-    if recorded is not None and not same_registration(recorded, registration):
+    # every tail number the file records must be the aircraft's (a file naming two aircraft confirms neither)
+    recorded = next(
+        (t for t in recorded_tail_numbers(header.attributes) if not same_registration(t, registration)), None
+    )
+    if recorded is not None:
         raise Problem(
             422,
             "Tail number mismatch",

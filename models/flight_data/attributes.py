@@ -289,11 +289,12 @@ def _iso_start(text: str) -> datetime | None:
 # ---------------------------------------------------------------- tail number
 
 
-def recorded_tail_number(attributes: dict[str, Any]) -> str | None:
-    """The registration the file says it was recorded on, from its attributes as read: the ``tailmark``
-    attribute, else the ``Tail Number`` of FlightDataAnalyzer's ``aircraft_info``; ``None`` when neither
-    names one. Each is read on its own (:func:`json_value`), not from the size-capped :func:`json_safe`
-    copy, so attributes ahead of it cannot push it out."""
+def recorded_tail_numbers(attributes: dict[str, Any]) -> list[str]:
+    """The registrations the file says it was recorded on, from its attributes as read: the ``tailmark``
+    attribute, then the ``Tail Number`` of FlightDataAnalyzer's ``aircraft_info`` (empty when neither names
+    one). Each is read on its own (:func:`json_value`), not from the size-capped :func:`json_safe` copy, so
+    attributes ahead of it cannot push it out."""
+    recorded = []
     for name, field in (("tailmark", None), ("aircraft_info", "Tail Number")):
         try:
             value = json_value(attributes[name]) if name in attributes else None
@@ -302,8 +303,8 @@ def recorded_tail_number(attributes: dict[str, Any]) -> str | None:
         if field is not None:
             value = value.get(field) if isinstance(value, dict) else None
         if isinstance(value, str) and value.strip():
-            return value.strip()
-    return None
+            recorded.append(value.strip())
+    return recorded
 
 
 def same_registration(recorded: str, registration: str) -> bool:

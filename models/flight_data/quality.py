@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from models.flight_data import parameters as names
-from models.flight_data.attributes import recorded_tail_number
+from models.flight_data.attributes import recorded_tail_numbers
 from models.flight_data.container import FlightData
 from models.flight_data.parameters import G0
 
@@ -110,7 +110,7 @@ def quality_report(
                     "range_si": [float(low), float(high)],
                 }
             )
-    tail_number = recorded_tail_number(flight.attributes)
+    tail_number = next(iter(recorded_tail_numbers(flight.attributes)), None)
     return {
         "version": QUALITY_VERSION,
         "ok": not missing and not any(r["parameter"] in required_rates for r in too_low),

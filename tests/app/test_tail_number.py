@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import h5py
 import pytest
 from sqlalchemy import func, select
 
@@ -89,3 +90,14 @@ def test_large_attributes_before_the_tail_number_do_not_hide_it(client, tenant, 
     writer(flight, tmp_path / "big-attributes.qar")
     response = post(client, tenant, aircraft(client, tenant, "D-AGLB"), tmp_path / "big-attributes.qar")
     assert response.status_code == 422 and response.json()["recorded_tail_number"] == "D-AGLA"
+
+
+def test_a_file_naming_two_aircraft_is_refused_for_either(client, tenant, tmp_path):  # type: ignore[no-untyped-def]
+    """``tailmark`` and FlightDataAnalyzer's ``aircraft_info`` disagreeing: refused whichever of them the aircraft
+    matches (the file's own records contradict each other, so nothing confirms the aircraft)."""
+    path = write_fda_touchdown(tmp_path / "fda.h5", tail_number="G-FDAX")
+    with h5py.File(path, "a") as hdf:
+        hdf.attrs["tailmark"] = "G-FDAY"
+    for registration, other in (("G-FDAY", "G-FDAX"), ("G-FDAX", "G-FDAY")):
+        refused = post(client, tenant, aircraft(client, tenant, registration), path)
+        assert refused.status_code == 422 and refused.json()["recorded_tail_number"] == other, refused.text

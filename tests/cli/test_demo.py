@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from app.cli.demo import FLEET, FLIGHTS_DIR, FLIGHTS_PER_AIRCRAFT, KEY_FILE, MAIN_GEAR, load_demo_fleet
-from tests.e2e.helpers import qar_file
+from app.cli.demo import FLEET, FLIGHTS_PER_AIRCRAFT, KEY_FILE, MAIN_GEAR, load_demo_fleet
+from tests.e2e.helpers import demo_flight_records
 
 
 def total(client, path: str) -> int:  # type: ignore[no-untyped-def]
@@ -11,17 +11,7 @@ def total(client, path: str) -> int:  # type: ignore[no-untyped-def]
 
 
 def test_demo_is_idempotent(settings, client) -> None:  # type: ignore[no-untyped-def]
-    flights = settings.data_dir / FLIGHTS_DIR  # small records instead of simulated touchdowns
-    flights.mkdir(parents=True)
-    for index, aircraft in enumerate(FLEET):
-        for k in range(FLIGHTS_PER_AIRCRAFT):
-            qar_file(
-                flights,
-                seconds=10,
-                seed=10 * index + k,
-                name=f"{aircraft.registration}-{index:05d}.qar.h5",
-                tail=aircraft.registration,
-            )
+    demo_flight_records(settings.data_dir)  # small records instead of simulated touchdowns
 
     components = len(FLEET) * len(MAIN_GEAR)
     expected = {
@@ -45,16 +35,7 @@ def test_demo_is_idempotent(settings, client) -> None:  # type: ignore[no-untype
 
 
 def test_demo_leaves_a_demo_component_the_user_removed_alone(settings, client) -> None:  # type: ignore[no-untyped-def]
-    flights = settings.data_dir / FLIGHTS_DIR
-    flights.mkdir(parents=True)
-    for index, aircraft in enumerate(FLEET):
-        qar_file(
-            flights,
-            seconds=10,
-            seed=10 * index,
-            name=f"{aircraft.registration}-{index:05d}.qar.h5",
-            tail=aircraft.registration,
-        )
+    demo_flight_records(settings.data_dir)
     load_demo_fleet(settings, client)
     component = client.get("/v1/components", params={"serial_number": f"DEMO-{FLEET[0].msn}-L"}).json()["items"][0]
     card = client.get(f"/v1/components/{component['id']}/log-card").json()

@@ -14,7 +14,7 @@ from typing import Any
 import httpx
 
 from app.config import Settings
-from tests.e2e.helpers import qar_file, upload, wait_for_flight
+from tests.e2e.helpers import demo_flight_records, qar_file, upload, wait_for_flight
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -156,26 +156,10 @@ def test_serve_supervises_its_children_and_stops_cleanly(settings: Settings, ten
     assert not embedded.embedded_redis_socket.exists()
 
 
-def demo_flights(settings: Settings) -> None:
-    """Small QAR records in place of the demo's simulated touchdowns."""
-    from app.cli.demo import FLEET, FLIGHTS_DIR
-
-    flights = settings.data_dir / FLIGHTS_DIR
-    flights.mkdir(parents=True)
-    for index, aircraft in enumerate(FLEET):
-        qar_file(
-            flights,
-            seconds=10,
-            seed=index,
-            name=f"{aircraft.registration}-{index:05d}.qar.h5",
-            tail=aircraft.registration,
-        )
-
-
 def test_dev_serve_stops_everything_when_the_demo_load_fails(settings: Settings, monkeypatch) -> None:  # type: ignore[no-untyped-def]
     monkeypatch.delenv("GEARLIFE_REDIS_URL")
     monkeypatch.setenv("GEARLIFE_MAX_UPLOAD_BYTES", "1000")  # every demo upload is refused (413)
-    demo_flights(settings)
+    demo_flight_records(settings.data_dir)
     port = free_port()
     serve = start_serve([str(ROOT / "dev"), "serve"], port)
     seen: set[int] = set()
@@ -196,7 +180,7 @@ def test_dev_serve_stops_everything_when_the_demo_load_fails(settings: Settings,
 
 def test_backgrounded_dev_serve_stops_on_sigint(settings: Settings, monkeypatch) -> None:  # type: ignore[no-untyped-def]
     monkeypatch.delenv("GEARLIFE_REDIS_URL")
-    demo_flights(settings)
+    demo_flight_records(settings.data_dir)
     port = free_port()
     # a shell's `./dev serve &` (no job control) starts it with SIGINT ignored
     serve = start_serve(

@@ -56,6 +56,22 @@ def qar_file(directory: Path, seconds: int = 30, seed: int = 0, name: str | None
     return path
 
 
+def demo_flight_records(data_dir: Path) -> None:
+    """Small QAR records named as the demo's simulated touchdowns (``<registration>-<n>.qar.h5`` under
+    ``<data_dir>/demo-flights``, as many per aircraft as the demo makes), so ``gearlife demo`` finds its flights
+    and simulates none."""
+    from app.cli.demo import FLEET, FLIGHTS_DIR, FLIGHTS_PER_AIRCRAFT
+
+    flights = data_dir / FLIGHTS_DIR
+    flights.mkdir(parents=True)
+    for index, aircraft in enumerate(FLEET):
+        for k in range(FLIGHTS_PER_AIRCRAFT):
+            n = index * FLIGHTS_PER_AIRCRAFT + k
+            qar_file(
+                flights, seconds=10, seed=n, name=f"{aircraft.registration}-{n:05d}.qar.h5", tail=aircraft.registration
+            )
+
+
 def upload(client: httpx.Client, tenant, aircraft_id: int, path: Path) -> httpx.Response:  # type: ignore[no-untyped-def]
     """POST ``path`` as a QAR upload for ``aircraft_id``."""
     with path.open("rb") as fh:

@@ -62,8 +62,9 @@ async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
 
 async def database_busy(request: Request, exc: Exception) -> Response:
     """503 problem (with ``Retry-After``) when no pooled connection came free in time or the database is
-    unreachable or busy: the client may retry; nothing internal is shown."""
-    log.warning("database busy or unreachable on %s %s: %s", request.method, request.url.path, type(exc).__name__)
+    unreachable or busy: the client may retry; nothing internal is shown to it. The log keeps the cause (a
+    SQLite "no such table" of a database never migrated is an OperationalError too)."""
+    log.warning("database busy or unreachable on %s %s", request.method, request.url.path, exc_info=exc)
     return problem_response(
         503,
         "Service Unavailable",

@@ -20,7 +20,7 @@ def test_fifty_concurrent_clients_are_all_answered(client, tenant, settings) -> 
     assert statuses == [200] * len(paths)
 
 
-def test_no_connection_in_time_is_a_503_problem(client, tenant, reconfigure) -> None:  # type: ignore[no-untyped-def]
+def test_no_connection_in_time_is_a_503_problem(client, tenant, reconfigure, caplog) -> None:  # type: ignore[no-untyped-def]
     from app.db import get_engine
 
     reconfigure(db_pool_size=1, db_pool_timeout_s=0.2)
@@ -34,4 +34,6 @@ def test_no_connection_in_time_is_a_503_problem(client, tenant, reconfigure) -> 
     assert refused.status_code == 503 and refused.headers["content-type"] == "application/problem+json"
     assert refused.json()["type"].endswith("/database-unavailable") and refused.headers["Retry-After"] == "2"
     assert "pool" not in refused.text.lower()  # nothing internal
+    logged = [r for r in caplog.records if r.getMessage().startswith("database busy or unreachable")]
+    assert logged and "QueuePool limit" in str(logged[-1].exc_info[1])  # the log keeps the cause
     assert client.get("/v1/aircraft", headers=tenant.headers).status_code == 200

@@ -16,9 +16,9 @@ writes ``bench/results/fatigue.json``. Targets (issue 3):
 Everything runs on one core (BLAS threads pinned to 1 before numpy loads); times are the
 minimum over repeats of this process's CPU time (the machine is shared; wall time of the
 chain is reported too).
-Counting is measured twice: with glibc's default allocator, then with freed memory kept
-for reuse (``mallopt``), which spares the page faults of fresh large temporaries; all
-contenders run under the same setting. The chain runs after the second setting.
+Counting and the chain are measured twice: with glibc's default allocator (as the worker runs),
+then with freed memory kept for reuse (``mallopt``), which spares the page faults of fresh large
+temporaries; all contenders run under the same setting.
 """
 
 from __future__ import annotations
@@ -138,7 +138,7 @@ def stage_profile(model: FatigueModel, state, loads: np.ndarray) -> dict:
     _, closed = advance_blocks(state, iter(blocks))
     buffers = CountBuffers()  # reused from call to call, as FatigueModel.flight does
     stages = {
-        "plane stress": lambda: list(model.plane_stress_blocks(loads)),
+        "plane stress": lambda: all(block.size for block in model.plane_stress_blocks(loads, reuse=True)),
         "rainflow counting": lambda: advance_blocks(state, iter(blocks), buffers),
         "mean stress + S-N + Miner": lambda: model.cycle_damage(closed),
     }
@@ -172,14 +172,15 @@ def bench_chain() -> dict:
 
 def main() -> None:
     runs = {"default allocator": bench_counting()}
-    tuned = keep_freed_memory()
-    if tuned:
+    chains = {"default allocator": bench_chain()}  # as the worker runs it
+    if keep_freed_memory():
         runs["freed memory kept (mallopt)"] = bench_counting()
-    chain = bench_chain()
-    chain["allocator"] = "freed memory kept (mallopt)" if tuned else "default allocator"
+        chains["freed memory kept (mallopt)"] = bench_chain()
     for label, counting in runs.items():
         print_counting(label, counting)
-    print_chain(chain)
+    for label, chain in chains.items():
+        chain["allocator"] = label
+        print_chain(chain)
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(
         json.dumps(
@@ -192,7 +193,7 @@ def main() -> None:
                     "load_average": os.getloadavg(),
                 },
                 "counting": runs,
-                "chain": chain,
+                "chain": chains,
             },
             indent=1,
         )

@@ -45,6 +45,8 @@ from models.fatigue.stress import (
 
 #: S-N bases of :class:`FatigueModel`: per-hot-spot design curve, or the material's specimen curve
 SN_BASES = ("design", "specimen")
+#: cycles whose damage is computed together (temporaries of 256 KB)
+DAMAGE_CHUNK = 32768
 
 
 @dataclass(frozen=True)
@@ -217,25 +219,26 @@ class FatigueModel:
             order = np.argsort(channel, kind="stable")
             cycles = Cycles(*(getattr(cycles, f).take(order) for f in Cycles.__dataclass_fields__))
             channel = cycles.channel
-        # a run of hot spots has consecutive channels: its cycles are one slice
+        # a run of hot spots has consecutive channels: its cycles are one slice, taken in chunks so the
+        # temporaries stay small (reused heap memory, not fresh pages to fault in)
         bounds = np.searchsorted(channel, np.arange(n_hot_spots + 1) * n_planes).tolist()
         damage = np.zeros(n_hot_spots * n_planes)
         for first, stop, material, sn_curve in self._curve_runs:
-            mine = slice(bounds[first], bounds[stop])
-            if mine.start == mine.stop:
-                continue
-            amplitude = equivalent_amplitude(
-                0.5 * cycles.stress_range[mine],
-                cycles.mean_stress[mine],
-                material,
-                self.mean_stress_method,
-                self.compressive_mean,
-            )
-            damage[first * n_planes : stop * n_planes] = np.bincount(
-                channel[mine] - first * n_planes,
-                weights=sn_curve.damage(amplitude, cycles.count[mine]),
-                minlength=(stop - first) * n_planes,
-            )
+            channels = slice(first * n_planes, stop * n_planes)
+            for start in range(bounds[first], bounds[stop], DAMAGE_CHUNK):
+                mine = slice(start, min(start + DAMAGE_CHUNK, bounds[stop]))
+                amplitude = equivalent_amplitude(
+                    0.5 * cycles.stress_range[mine],
+                    cycles.mean_stress[mine],
+                    material,
+                    self.mean_stress_method,
+                    self.compressive_mean,
+                )
+                damage[channels] += np.bincount(
+                    channel[mine] - channels.start,
+                    weights=sn_curve.damage(amplitude, cycles.count[mine]),
+                    minlength=channels.stop - channels.start,
+                )
         return damage.reshape(self.shape)
 
     def flight(

@@ -83,3 +83,66 @@ def test_timestamps_are_timezone_aware_utc_and_naive_ones_are_refused(db_session
     db_session.add(Operator(name="naive", created_at=datetime(2024, 5, 1, 12, 0)))
     with pytest.raises(StatementError, match="naive datetime"):
         db_session.commit()
+
+
+def test_upgrade_backfills_the_read_summaries_of_existing_states(db_session, operator_factory, settings):
+    """A database at 0008 whose state carries what 0007 left (summaries 0, no imputed rate) gets its
+    hard-landing count at the upgrade, and a queued recompute that the re-dispatch sweep sends fills the rest."""
+    from datetime import timedelta
+
+    from alembic import command
+    from sqlalchemy import select, text
+
+    from app.db import alembic_config, get_sessionmaker, upgrade_database
+    from app.fatigue.tables import ComponentFatigueState, ImputedDamageRate
+    from app.processing.jobs import run_job
+    from app.processing.redispatch import redispatch_stale_jobs
+    from app.processing.service import RECOMPUTE_STEPS
+    from app.processing.tables import RECOMPUTE_FATIGUE, ProcessingJob
+    from app.processing.task_names import RECOMPUTE_FATIGUE_TASK, TASK_BY_KIND
+    from tests.app.test_processing_fatigue import T0, Fleet
+
+    fleet = Fleet(db_session, operator_factory().id, settings.resolved_storage_dir)
+    operator_factory()  # an operator without fatigue states: no job for it
+    gear = fleet.component("S1")
+    fleet.entry(gear, "install", T0 - timedelta(days=1), 0)
+    landings = [fleet.landing(i) for i in range(3)]
+    landings[1].hard_landing = True
+    fleet.entry(gear, "remove", T0 + timedelta(hours=5), 10)  # 10 cycles on the log card, 3 with data
+    fleet.sync(gear)
+    db_session.close()
+
+    command.downgrade(alembic_config(settings.database_url), "0008")
+    with get_sessionmaker()() as session:
+        zeroed = "hard_landings = 0, log_card_cycles = 0, landings_without_data = 0"
+        session.execute(text(f"UPDATE component_fatigue_states SET {zeroed}"))
+        session.execute(text("DELETE FROM imputed_damage_rates"))
+        session.commit()
+    upgrade_database(settings.database_url)
+
+    def state() -> ComponentFatigueState:
+        with get_sessionmaker()() as session:
+            where = ComponentFatigueState.component_id == gear.id
+            return session.scalars(select(ComponentFatigueState).where(where)).one()
+
+    upgraded = state()
+    assert (upgraded.hard_landings, upgraded.log_card_cycles, upgraded.landings_without_data) == (1, 0, 0)
+    with get_sessionmaker()() as session:
+        jobs = session.scalars(select(ProcessingJob).where(ProcessingJob.kind == RECOMPUTE_FATIGUE)).all()
+        assert [(j.operator_id, j.component_id, j.status, j.attempts, j.dispatched_at) for j in jobs] == [
+            (fleet.operator_id, None, "queued", 0, None)
+        ]
+
+    sent: list[tuple[str, int]] = []
+
+    def send(task: str, job_id: int) -> None:
+        sent.append((task, job_id))
+        assert run_job(get_sessionmaker(), RECOMPUTE_STEPS, job_id, "backfill-test") == "succeeded"
+
+    assert redispatch_stale_jobs(get_sessionmaker(), TASK_BY_KIND, send, unsent_grace=timedelta(0)) == 1
+    assert sent == [(RECOMPUTE_FATIGUE_TASK, jobs[0].id)]
+    recomputed = state()
+    assert (recomputed.hard_landings, recomputed.log_card_cycles, recomputed.landings_without_data) == (1, 10, 7)
+    with get_sessionmaker()() as session:
+        rate = session.scalars(select(ImputedDamageRate)).one()
+        assert rate.landings == 3 and rate.damage_per_landing is not None and rate.damage_per_landing > 0

@@ -40,6 +40,10 @@ def test_the_fleet_sorts_by_the_fatigue_including_imputed_damage(client, tenant,
     new, used = fitted[1]["fatigue"], fitted[0]["fatigue"]
     assert new["coverage"]["imputed_damage"] == 0.0  # every cycle observed: nothing imputed, FI unchanged
     assert new["coverage"]["fatigue_index_with_imputed"] == pytest.approx(new["fatigue_index"], rel=1e-12)
+    # eq. 8 in SQL (sortable) against the library's remaining_flight_cycles, which the observed figure comes from
+    assert new["coverage"]["remaining_flight_cycles_with_imputed"] == pytest.approx(
+        new["remaining_flight_cycles"], rel=1e-12
+    )
     assert used["coverage"]["cycles_before_monitoring"] == 5000
     assert used["coverage"]["fatigue_index_with_imputed"] > used["fatigue_index"]
     ascending = fleet_page(client, tenant, sort="fatigue_index_with_imputed", order="asc")["items"]

@@ -25,6 +25,7 @@ figures are a lower bound on what the server alone would do. Loopback only, boun
 
 from __future__ import annotations
 
+import argparse
 import asyncio
 import json
 import os
@@ -458,7 +459,15 @@ def load_average() -> float:
 
 
 def main() -> None:
-    seconds = float(sys.argv[1]) if len(sys.argv) > 1 else 3.0
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument(
+        "seconds",
+        nargs="?",
+        type=float,
+        default=3.0,
+        help="seconds of load per cell (endpoint x clients x flights; default %(default)s)",
+    )
+    seconds = parser.parse_args().seconds
     from app.broker import EmbeddedRedis
     from app.config import Settings
 

@@ -23,6 +23,7 @@ temporaries; all contenders run under the same setting.
 
 from __future__ import annotations
 
+import argparse
 import os
 
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -171,6 +172,7 @@ def bench_chain() -> dict:
 
 
 def main() -> None:
+    argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()  # no options; --help
     runs = {"default allocator": bench_counting()}
     chains = {"default allocator": bench_chain()}  # as the worker runs it
     if keep_freed_memory():

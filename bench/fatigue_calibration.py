@@ -28,6 +28,7 @@ in these loads.
 
 from __future__ import annotations
 
+import argparse
 import os
 
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -287,6 +288,7 @@ def print_landings(rows: list[dict], summ: dict) -> None:
 
 
 def main() -> None:
+    argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()  # no options; --help
     spots = HotSpotSet.load()
     design = FatigueModel(spots)
     specimen = FatigueModel(spots, sn_basis="specimen")

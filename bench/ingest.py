@@ -17,6 +17,7 @@ Second table: the worker's read of a full recorder file (the observer's channels
 
 from __future__ import annotations
 
+import argparse
 import json
 import platform
 import subprocess
@@ -133,7 +134,15 @@ def run_case(call: str, path: Path, tiny: Path) -> tuple[float, float]:
 
 
 def main() -> None:
-    megabytes = float(sys.argv[1]) if len(sys.argv) > 1 else 25.0
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument(
+        "megabytes",
+        nargs="?",
+        type=float,
+        default=25.0,
+        help="size of the large CSV case, MB (a 0.2x case runs too; default %(default)s)",
+    )
+    megabytes = parser.parse_args().megabytes
     rows = []
     with tempfile.TemporaryDirectory() as scratch:
         small = flight(60)

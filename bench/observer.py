@@ -12,6 +12,7 @@ compile/cache-load cost is paid by a warm-up call before timing.
 
 from __future__ import annotations
 
+import argparse
 import os
 
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
@@ -48,7 +49,11 @@ def cpu(function, repeats: int) -> tuple[float, object]:
 
 
 def main() -> None:
-    repeats = int(sys.argv[1]) if len(sys.argv) > 1 else 3
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument(
+        "repeats", nargs="?", type=int, default=3, help="timed runs per case, the minimum kept (default %(default)s)"
+    )
+    repeats = parser.parse_args().repeats
     definition, suite, aircraft = load_gear_definition(), load_sensor_suite(), load_aircraft_definition()
     scenarios = draw_scenarios(4, SEED)
     warm = record_flight(

@@ -22,6 +22,7 @@ true loads interpolated on the observed time base). Median, P95 and worst of the
 
 from __future__ import annotations
 
+import argparse
 import os
 
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
@@ -431,10 +432,20 @@ def print_tables(summary: dict) -> None:
 
 
 def main() -> None:
-    count = int(sys.argv[1]) if len(sys.argv) > 1 else 52
-    processes = int(sys.argv[2]) if len(sys.argv) > 2 else 2
-    if len(sys.argv) > 3:  # conditions whose name contains one of these comma-separated words
-        wanted = sys.argv[3].split(",")
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument(
+        "scenarios", nargs="?", type=int, default=52, help="Table 1 scenarios, the kinds in turn (default %(default)s)"
+    )
+    parser.add_argument(
+        "processes", nargs="?", type=int, default=2, help="processes (1: all in this one; default %(default)s)"
+    )
+    parser.add_argument(
+        "conditions", nargs="?", help="comma-separated words: only the conditions whose name contains one (default all)"
+    )
+    args = parser.parse_args()
+    count, processes = args.scenarios, args.processes
+    if args.conditions is not None:
+        wanted = args.conditions.split(",")
         for name in [n for n in CONDITIONS if not any(w in n for w in wanted)]:
             del CONDITIONS[name]
     scenarios = draw_scenarios(count, SEED)
@@ -452,7 +463,9 @@ def main() -> None:
     out.mkdir(parents=True, exist_ok=True)
     document = {"seed": SEED, "scenarios": count, "summary": summary, "results": results}
     path = out / (
-        "observer_accuracy.json" if len(sys.argv) <= 3 else f"observer_accuracy_{sys.argv[3].replace(',', '_')}.json"
+        "observer_accuracy.json"
+        if args.conditions is None
+        else f"observer_accuracy_{args.conditions.replace(',', '_')}.json"
     )
     path.write_text(json.dumps(document, indent=1, default=float))
     print(f"\nwrote {path}")

@@ -21,6 +21,7 @@ Moments are not compared: JSBSim applies each gear force at a single contact poi
 
 from __future__ import annotations
 
+import argparse
 import os
 
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
@@ -199,8 +200,15 @@ def print_table(summary: dict) -> None:
 
 
 def main() -> None:
-    per_kind = int(sys.argv[1]) if len(sys.argv) > 1 else 5
-    seed = int(sys.argv[2]) if len(sys.argv) > 2 else SEED
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument(
+        "per_kind", nargs="?", type=int, default=5, help="JSBSim touchdowns of each kind (default %(default)s)"
+    )
+    parser.add_argument(
+        "seed", nargs="?", type=int, default=SEED, help="seed of the touchdowns drawn (default %(default)s)"
+    )
+    args = parser.parse_args()
+    per_kind, seed = args.per_kind, args.seed
     start = time.time()
     with tempfile.TemporaryDirectory() as tmp:
         rows = run(per_kind, seed, Path(tmp))

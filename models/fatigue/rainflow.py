@@ -32,7 +32,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numba import njit
+
+from models.compiled import kernel
 
 #: version of the JSON form of :class:`RainflowState`
 STATE_VERSION = 1
@@ -111,7 +112,7 @@ def _residue_half_cycles(values: np.ndarray, first: np.ndarray, channel: np.ndar
     return Cycles.from_extremes(values[k], values[k + 1], np.full(k.size, 0.5), channel[k])
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def _count_block(
     block: np.ndarray,
     first_channel: int,

@@ -22,7 +22,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+
+from models.compiled import kernel
 
 LOAD_COMPONENTS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 STRESS_COMPONENTS = ("sigma_xx", "sigma_yy", "tau_xy")
@@ -63,7 +64,7 @@ def plane_unit_stress(unit_stress: np.ndarray, angles: np.ndarray) -> np.ndarray
     return np.einsum("ekj,jp->epk", unit_stress, plane_projection(angles))
 
 
-@njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def channel_stress(weights: np.ndarray, loads_t: np.ndarray, out: np.ndarray) -> np.ndarray:
     """``out = weights @ loads_t``: stress (channels, n), Pa, of channels with stress per unit load
     ``weights`` (channels, 6) under the six loads ``loads_t`` (6, n), N and N·m; returns ``out``.

@@ -23,8 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from numba import njit
 
+from models.compiled import kernel
 from models.flight_data.parameters import G0
 from models.gear.definition import ControllerParameters
 
@@ -32,7 +32,7 @@ from models.gear.definition import ControllerParameters
 Floats = npt.NDArray[np.float64]
 
 
-@njit(cache=True)
+@kernel()
 def lift_ratio(
     ratio_initial: float, ratio_final: float, delay: float, duration: float, time: float, contact_time: float
 ) -> float:
@@ -61,7 +61,7 @@ class LiftSchedule:
         return lift_ratio(self.ratio_initial, self.ratio_final, self.delay, self.duration, time, contact) * self.weight
 
 
-@njit(cache=True)
+@kernel()
 def pitch_and_flight_path(rotation: Floats, velocity_world: Floats) -> tuple[float, float]:
     """Pitch angle of the body x axis and flight-path angle of ``velocity_world`` (W, m/s), rad."""
     pitch = math.asin(min(max(rotation[2, 0], -1.0), 1.0))
@@ -69,7 +69,7 @@ def pitch_and_flight_path(rotation: Floats, velocity_world: Floats) -> tuple[flo
     return pitch, gamma
 
 
-@njit(cache=True)
+@kernel()
 def log3(rotation: Floats) -> Floats:
     """Rotation vector (3,) of a rotation matrix (angle < pi), rad; as ``pinocchio.log3``."""
     cos_angle = min(max(0.5 * (rotation[0, 0] + rotation[1, 1] + rotation[2, 2] - 1.0), -1.0), 1.0)
@@ -94,7 +94,7 @@ _PACKED = (
 )
 
 
-@njit(cache=True)
+@kernel()
 def base_wrench_kernel(
     scalars: Floats, stiffness: Floats, damping: Floats, ground_fraction: Floats, gains: Floats,
     target_rotation: Floats, target_velocity: Floats, rotation: Floats, v_base: Floats, time: float,

@@ -20,7 +20,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
-from numba import njit
+
+from models.compiled import kernel
 
 if TYPE_CHECKING:
     import pinocchio as pin
@@ -90,7 +91,7 @@ def spatial_array(vectors: pin.StdVec_Motion | pin.StdVec_Force, count: int) -> 
     return _alias(first, count, 6)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _sign(x: float) -> float:
     if x > 0.0:
         return 1.0
@@ -99,7 +100,7 @@ def _sign(x: float) -> float:
     return 0.0
 
 
-@njit(cache=True)
+@kernel()
 def fiala(tyre: Floats, normal_force: float, kappa: float, alpha: float) -> tuple[float, float, float]:
     """Fiala (Fx, Fy, Mz) of one tyre (``tyre``: ``TYRE_COLUMNS``) on the friction circle; as
     ``models.gear.tyre.fiala_forces``."""
@@ -124,7 +125,7 @@ def fiala(tyre: Floats, normal_force: float, kappa: float, alpha: float) -> tupl
     return fx, fy, mz
 
 
-@njit(cache=True)
+@kernel()
 def friction_limit(tyre: Floats, normal_force: float, kappa: float, alpha: float) -> float:
     """Friction limit ``U Fz`` of one tyre, N; as ``models.gear.tyre.friction_limit``."""
     tan_alpha = math.tan(alpha)
@@ -132,7 +133,7 @@ def friction_limit(tyre: Floats, normal_force: float, kappa: float, alpha: float
     return (tyre[7] - (tyre[7] - tyre[8]) * combined) * normal_force
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _lookup(table: Floats, spacing: float, upper: float, x: float) -> float:
     """Linear interpolation on the uniform grid ``k spacing`` of ``table``, held beyond 0 and ``upper``."""
     position = min(max(x, 0.0), upper) / spacing
@@ -141,7 +142,7 @@ def _lookup(table: Floats, spacing: float, upper: float, x: float) -> float:
     return (1.0 - w) * table[i] + w * table[i + 1]
 
 
-@njit(cache=True)
+@kernel()
 def tyre_contact(
     placements: Floats, velocities: Floats, fext: Floats, wheel_joint: Indices, wheel_params: Floats, runway: Floats,
     force_lag: Floats, lag_input: Floats, step: float, wheel_out: Floats,
@@ -254,7 +255,7 @@ def tyre_contact(
         w[5] = p[6] * m0 + p[7] * m1 + p[8] * m2
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def relaxed(lagged: float, previous: float, current: float, speed: float, length: float, step: float) -> float:
     """``y`` after ``step`` s of ``length / V dy/dt = x - y`` from ``lagged``, with the input ``x`` linear from
     ``previous`` to ``current`` over the step (exact solution; second order in the step)."""
@@ -264,7 +265,7 @@ def relaxed(lagged: float, previous: float, current: float, speed: float, length
     return current - rate_term + (lagged - previous + rate_term) * decay
 
 
-@njit(cache=True)
+@kernel()
 def strut_force(
     g: Floats, spring: Floats, compression: Floats, recoil: Floats, stroke: float, stroke_rate: float,
     fx: float, fy: float, mx: float, my: float,
@@ -302,7 +303,7 @@ def strut_force(
     return force, derivative
 
 
-@njit(cache=True)
+@kernel()
 def gear_generalized_forces(
     q: Floats, v: Floats, tau: Floats, placements: Floats, gear_index: Indices, gear_params: Floats, spring: Floats,
     compression: Floats, recoil: Floats, flex_table: Floats, wheel_gear: Indices, wheel_out: Floats, strut_out: Floats,
@@ -364,7 +365,7 @@ def gear_generalized_forces(
             tau[sv] += half_step * derivative * previous[sv]
 
 
-@njit(cache=True)
+@kernel()
 def gear_forces(
     q: Floats, v: Floats, tau: Floats, placements: Floats, velocities: Floats, fext: Floats, wheel_joint: Indices,
     wheel_params: Floats, runway: Floats, force_lag: Floats, lag_input: Floats, step: float, wheel_out: Floats,

@@ -5,8 +5,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from models.compiled import kernel
 from models.gear.kernels import TYRE_COLUMNS, fiala
 from models.gear.tyre import TyreArrays
 
@@ -16,7 +16,7 @@ def tyre_table(tyres: TyreArrays) -> np.ndarray:
     return np.ascontiguousarray(np.stack([getattr(tyres, c) for c in TYRE_COLUMNS], axis=1))
 
 
-@njit(cache=True)
+@kernel()
 def cholesky_solve_blocks(
     mass: np.ndarray, blocks: np.ndarray, rhs: np.ndarray, out: np.ndarray, work: np.ndarray
 ) -> None:
@@ -49,7 +49,7 @@ def cholesky_solve_blocks(
             out[start + i] = s / work[i, i]
 
 
-@njit(cache=True)
+@kernel()
 def cornering_stiffness(
     tyres: np.ndarray, normal_force: np.ndarray, kappa: np.ndarray, alpha: np.ndarray, step: float
 ) -> float:

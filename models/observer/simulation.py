@@ -23,8 +23,8 @@ from functools import lru_cache
 
 import numpy as np
 import pinocchio as pin
-from numba import njit
 
+from models.compiled import kernel
 from models.gear import GearDynamics, GearForces, Runway, build_aircraft_model
 from models.gear.kernels import se3_array, spatial_array
 from models.gear.kinematics import rotation_from_quaternion
@@ -339,7 +339,7 @@ class ObserverModel:
         return base_q, base_v, base_a, self.mass * accel_world[:, 1]
 
 
-@njit(cache=True)
+@kernel()
 def _solve_gear_accelerations(
     mass: np.ndarray, blocks: np.ndarray, tau: np.ndarray, bias: np.ndarray, a: np.ndarray, work: np.ndarray
 ) -> None:
@@ -348,7 +348,7 @@ def _solve_gear_accelerations(
     kernels.cholesky_solve_blocks(mass, blocks, tau[6:] - bias[6:], a, work)
 
 
-@njit(cache=True)
+@kernel()
 def _prescribed_step(
     q: np.ndarray,
     v: np.ndarray,

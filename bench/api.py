@@ -10,7 +10,7 @@ part of every request. The fleet is written straight to the app's tables (aircra
 files, flights, observations, landings, damage rows, state and assessment per component, as the pipeline leaves
 them, with made-up damage figures), then :func:`app.fatigue.service.refresh_read_summaries` runs as at a damage
 commit. Endpoints: ``GET /v1/aircraft``, ``GET /v1/components/{id}/log-card``, the per-component and per-gear
-fatigue, the fleet summary sorted by the fatigue index including imputed damage, and ``GET /health/live`` as the
+fatigue, the FI history (first page), the fleet summary sorted by the fatigue index including imputed damage, and ``GET /health/live`` as the
 baseline (no database, no key): the machine is shared, so each endpoint's p99 is also given as a ratio to the
 baseline's at the same clients in the same run, and each figure at 10,000 flights as a ratio to 1,000; the CPU
 time per request of each endpoint, the app called in the bench's own process, is the figure least disturbed by
@@ -363,6 +363,7 @@ def endpoints(fleet: dict[str, Any]) -> dict[str, str]:
         "GET /v1/components/{id}/log-card": f"/v1/components/{component_id}/log-card",
         "GET /v1/components/{id}/fatigue": f"/v1/components/{component_id}/fatigue",
         "GET /v1/aircraft/{id}/gears/{position}/fatigue": f"/v1/aircraft/{aircraft_id}/gears/{position}/fatigue",
+        "GET /v1/components/{id}/fatigue/history": f"/v1/components/{component_id}/fatigue/history",
         "GET /v1/fleet/gears?sort=fatigue_index_with_imputed": "/v1/fleet/gears?sort=fatigue_index_with_imputed",
     }
 

@@ -1,4 +1,4 @@
-"""Pipeline benchmark: flights per minute end to end, and endpoint latency with a large fleet stored.
+"""Pipeline benchmark: flights per minute end to end, and the worker's job stage by stage.
 
 1. Throughput: synthetic flights (``models.synth``, generated once into ``bench/results/pipeline-flights``)
    are uploaded over HTTP (the real app in-process) and processed by ``gearlife worker`` with 1 and 2
@@ -7,11 +7,8 @@
    flights run in this process (no Celery) with every stage of the worker's job timed: CPU of the job's
    thread and wall per flight (decode, observer, damage per component and inside it the fatigue model,
    loads files, checkpoints, life counters; claim, commit and heartbeats).
-2. Latency: the database is seeded directly with ``--aircraft`` aircraft, two main-gear components
-   each and ``--stored-flights`` processed flights (observation, landing, gear loads, damage rows),
-   then ``--clients`` concurrent clients call the per-gear, per-component, fleet, history and flight
-   endpoints of a uvicorn server. The same run at a tenth of the flights is the baseline: p99 should
-   not grow with the number of flights.
+
+Endpoint latency with a large fleet stored is ``bench/api.py``'s.
 
 Backends: PostgreSQL 127.0.0.1:5432 (a private database) + Redis 127.0.0.1:6379/14 when reachable,
 else SQLite + the embedded Redis (``--backend`` forces one). ``GEARLIFE_BENCH_DATABASE`` (a PostgreSQL URL
@@ -19,29 +16,23 @@ the private database is created from) and ``GEARLIFE_BENCH_BROKER`` (a Redis URL
 defaults, so engineers sharing a server do not share a Redis db. Prints a table and writes
 ``bench/results/pipeline.json``.
 
-    .venv/bin/python bench/pipeline.py [--flights 16] [--aircraft 100] [--stored-flights 10000] [--clients 50]
+    .venv/bin/python bench/pipeline.py [--flights 16] [--workers 1 2] [--backend auto|postgres|sqlite]
 """
 
 from __future__ import annotations
 
 import argparse
-import asyncio
-import hashlib
 import json
 import os
 import secrets
-import socket
-import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from contextlib import contextmanager
-from datetime import UTC, datetime, timedelta
 from pathlib import Path
 
-import httpx
-from sqlalchemy import insert, select, text
+from sqlalchemy import select, text
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -330,309 +321,11 @@ def stage_profile(paths: list[Path], postgres: bool) -> dict:
     }
 
 
-# ---------------------------------------------------------------- latency
-
-
-def seed(operator_id: int, aircraft_count: int, flights: int) -> dict[str, list[int]]:
-    """Aircraft, two installed main-gear components each, and ``flights`` processed flights spread over them."""
-    from app.db import get_sessionmaker
-    from app.fatigue.tables import ComponentFatigueState, DamageContribution, FatigueResult
-    from app.fleet.tables import Aircraft, Component, GearPosition, LogCardEntry
-    from app.flights.tables import Flight, FlightFile
-    from app.processing.engine import current_versions
-    from app.processing.tables import FlightObservation, ObservedGearLoads, ObservedLanding
-
-    versions = current_versions()
-    t0 = datetime(2026, 1, 1, tzinfo=UTC)
-    per_aircraft = flights // aircraft_count
-    with get_sessionmaker()() as session:
-        aircraft = [
-            Aircraft(
-                operator_id=operator_id,
-                registration=f"D-B{i:03d}",
-                msn=str(i),
-                aircraft_type="A320",
-                gear_positions=[GearPosition(position=p) for p in ("NLG", *MAIN_GEAR)],
-            )
-            for i in range(aircraft_count)
-        ]
-        session.add_all(aircraft)
-        session.flush()
-        components, entries = {}, []
-        for a in aircraft:
-            for p in a.gear_positions[1:]:
-                c = Component(operator_id=operator_id, part_number="201", serial_number=f"{a.id}-{p.position}",
-                              life_limit_cycles=60000)  # fmt: skip
-                session.add(c)
-                session.flush()
-                components[(a.id, p.position)] = c.id
-                entries.append(
-                    LogCardEntry(
-                        component_id=c.id,
-                        event="install",
-                        aircraft_id=a.id,
-                        gear_position_id=p.id,
-                        performed_at=t0 - timedelta(days=30),
-                        aircraft_cycles=0,
-                    )  # fmt: skip
-                )
-        session.add_all(entries)
-        session.flush()
-        entry_of = {(e.aircraft_id, e.gear_position_id): e.id for e in entries}
-        position_id = {(a.id, p.position): p.id for a in aircraft for p in a.gear_positions}
-        flight_ids = []
-        for a in aircraft:
-            n = per_aircraft
-            shas = [hashlib.sha256(f"{a.id}-{k}".encode()).hexdigest() for k in range(n)]
-            files = (
-                session.execute(
-                    insert(FlightFile).returning(FlightFile.id),
-                    [
-                        dict(
-                            operator_id=operator_id,
-                            sha256=s,
-                            size_bytes=1,
-                            detected_format="hdf5",
-                            storage_path=s,
-                            original_filename="",
-                            content_type="",
-                            received_at=t0,
-                        )
-                        for s in shas
-                    ],  # fmt: skip
-                )
-                .scalars()
-                .all()
-            )
-            ids = (
-                session.execute(
-                    insert(Flight).returning(Flight.id),
-                    [
-                        dict(
-                            operator_id=operator_id,
-                            aircraft_id=a.id,
-                            flight_file_id=f,
-                            status="processed",
-                            created_at=t0,
-                            updated_at=t0,
-                        )
-                        for f in files
-                    ],  # fmt: skip
-                )
-                .scalars()
-                .all()
-            )
-            flight_ids += ids
-            observations = (
-                session.execute(
-                    insert(FlightObservation).returning(FlightObservation.id),
-                    [
-                        dict(
-                            flight_id=f,
-                            observer_version=versions.observer_version,
-                            aircraft_sha256=versions.aircraft_sha256,
-                            channels_used=[],
-                            quality={},
-                            created_at=t0,
-                        )
-                        for f in ids
-                    ],  # fmt: skip
-                )
-                .scalars()
-                .all()
-            )
-            landings = (
-                session.execute(
-                    insert(ObservedLanding).returning(ObservedLanding.id),
-                    [
-                        dict(
-                            observation_id=o,
-                            flight_id=f,
-                            aircraft_id=a.id,
-                            landing_index=0,
-                            touchdown_time_s=2.0,
-                            touchdown_at=t0 + timedelta(hours=k),
-                            bounced=False,
-                            sink_speed=1.0,
-                            normal_load_factor=1.2,
-                            gross_weight=60000.0,
-                            hard_landing=False,
-                            hard_landing_checks=[],
-                        )
-                        for k, (o, f) in enumerate(zip(observations, ids))
-                    ],  # fmt: skip
-                )
-                .scalars()
-                .all()
-            )
-            session.execute(
-                insert(ObservedGearLoads),
-                [
-                    dict(
-                        landing_id=landing,
-                        position=p,
-                        storage_path="x",
-                        sha256="0" * 64,
-                        n_samples=3000,
-                        peaks={"Fz": {"value": 3e5, "time_s": 2.1}},
-                    )
-                    for landing in landings
-                    for p in MAIN_GEAR
-                ],  # fmt: skip
-            )
-            for p in MAIN_GEAR:
-                c = components[(a.id, p)]
-                session.execute(
-                    insert(DamageContribution),
-                    [
-                        dict(
-                            component_id=c,
-                            model_version=versions.model_version,
-                            sequence=k,
-                            landing_id=landing,
-                            flight_id=f,
-                            log_card_entry_id=entry_of[(a.id, position_id[(a.id, p)])],
-                            position=p,
-                            touchdown_at=t0 + timedelta(hours=k),
-                            closed_damage_max=1e-7,
-                            damage_increment=1e-7,
-                            d_lg=1e-7 * (k + 1),
-                            fatigue_index=3e-7 * (k + 1),
-                            checkpoint=None,
-                            created_at=t0,
-                        )
-                        for k, (landing, f) in enumerate(zip(landings, ids))
-                    ],  # fmt: skip
-                )
-                result = FatigueResult(component_id=c, model_version=versions.model_version, flight_cycles=n,
-                                       d_lg=1e-7 * n, fatigue_index=3e-7 * n, scatter_factor=3.0, damage_rate=1.0,
-                                       remaining_useful_life=0.3, remaining_flight_cycles=1e6, coverage={},
-                                       provenance=versions.as_json())  # fmt: skip
-                session.add(result)
-                session.flush()
-                session.add(ComponentFatigueState(component_id=c, model_version=versions.model_version,
-                                                  rainflow_state={}, damage=[], flights_counted=n, result_id=result.id,
-                                                  cycles_since_new=n, certified_life_remaining=60000 - n,
-                                                  remaining_cycles=60000.0 - n, governing_limit="certified_life"))  # fmt: skip
-        session.commit()
-        return {"aircraft": [a.id for a in aircraft], "components": list(components.values()), "flights": flight_ids}
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-async def hammer(base: str, key: str, paths: list[str], clients: int, requests_per_path: int) -> dict[str, list[float]]:
-    """``clients`` concurrent clients, each request timed (s), per endpoint template."""
-    latencies: dict[str, list[float]] = {}
-    queue: asyncio.Queue[tuple[str, str]] = asyncio.Queue()
-    for _ in range(requests_per_path):
-        for template, url in paths:
-            queue.put_nowait((template, url))
-
-    async def client_loop(client: httpx.AsyncClient) -> None:
-        while not queue.empty():
-            template, url = queue.get_nowait()
-            start = time.perf_counter()
-            for attempt in range(3):  # a kept-alive connection the server just closed: counted, sent again
-                try:
-                    response = await client.get(url)
-                    break
-                except httpx.TransportError:
-                    latencies.setdefault("transport errors (retried)", []).append(0.0)
-                    if attempt == 2:
-                        raise
-            elapsed = time.perf_counter() - start
-            if response.status_code != 200:  # counted (and kept in the percentiles: a client waited for it)
-                latencies.setdefault(f"HTTP {response.status_code}", []).append(elapsed)
-            latencies.setdefault(template, []).append(elapsed)
-
-    limits = httpx.Limits(max_connections=clients)
-    async with httpx.AsyncClient(base_url=base, headers={"X-API-Key": key}, limits=limits, timeout=60) as client:
-        await asyncio.gather(*(client_loop(client) for _ in range(clients)))
-    return latencies
-
-
-def latency(aircraft_count: int, stored_flights: int, clients: int, requests: int, postgres: bool) -> dict:
-    """Endpoint latency percentiles (ms) under ``clients`` concurrent clients with the fleet seeded."""
-    import random
-
-    from app.cli.serve import api_command
-
-    with tempfile.TemporaryDirectory() as tmp, environment(Path(tmp), postgres):
-        operator_id, key = api_key()
-        start = time.perf_counter()
-        ids = seed(operator_id, aircraft_count, stored_flights)
-        seeded_s = time.perf_counter() - start
-        port = free_port()
-        env = {**os.environ, "PROMETHEUS_MULTIPROC_DIR": str(Path(tmp) / "metrics")}
-        (Path(tmp) / "metrics").mkdir()
-        server_log = RESULTS / "pipeline-api.log"
-        with server_log.open("wb") as sink:
-            server = subprocess.Popen(
-                api_command("127.0.0.1", port, 2), cwd=ROOT, env=env, stdout=sink, stderr=subprocess.STDOUT
-            )
-        try:
-            base = f"http://127.0.0.1:{port}"
-            deadline = time.monotonic() + 60
-            while True:
-                try:
-                    if httpx.get(f"{base}/health/live", timeout=1).status_code == 200:
-                        break
-                except httpx.HTTPError:
-                    pass
-                if time.monotonic() > deadline:
-                    raise TimeoutError("API did not start")
-                time.sleep(0.2)
-            rng = random.Random(1)
-            paths = []
-            for _ in range(5):
-                a, c, f = rng.choice(ids["aircraft"]), rng.choice(ids["components"]), rng.choice(ids["flights"])
-                paths += [
-                    ("GET /v1/aircraft/{id}/gears/{position}/fatigue", f"/v1/aircraft/{a}/gears/MLG-L/fatigue"),
-                    ("GET /v1/components/{id}/fatigue", f"/v1/components/{c}/fatigue"),
-                    ("GET /v1/components/{id}/fatigue/history", f"/v1/components/{c}/fatigue/history?limit=50"),
-                    ("GET /v1/fleet/gears", "/v1/fleet/gears?limit=50"),
-                    ("GET /v1/fleet/gears (sorted, filtered)", "/v1/fleet/gears?sort=remaining_cycles&order=asc&position=MLG-R&limit=20"),
-                    ("GET /v1/flights/{id}", f"/v1/flights/{f}"),
-                ]  # fmt: skip
-            asyncio.run(hammer(base, key, paths[:6], clients, 5))  # warm-up
-            latencies = asyncio.run(hammer(base, key, paths, clients, max(1, requests // len(paths))))
-        finally:
-            server.terminate()
-            server.wait(timeout=30)
-    table = {}
-    errors = len(latencies.pop("transport errors (retried)", []))
-    failures = {k: len(latencies.pop(k)) for k in [k for k in latencies if k.startswith("HTTP ")]}
-    for template, values in latencies.items():
-        ms = sorted(v * 1000 for v in values)
-        table[template] = {
-            "n": len(ms),
-            "p50_ms": statistics.median(ms),
-            "p99_ms": ms[min(len(ms) - 1, int(0.99 * len(ms)))],
-        }
-    return {
-        "aircraft": aircraft_count,
-        "flights": len(ids["flights"]),
-        "seed_s": seeded_s,
-        "transport_errors_retried": errors,
-        "non_200_responses": failures,
-        "endpoints": table,
-    }
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--flights", type=int, default=16, help="synthetic flights per throughput run (2 warm up)")
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
-    parser.add_argument("--aircraft", type=int, default=100)
-    parser.add_argument("--stored-flights", type=int, default=10_000)
-    parser.add_argument("--clients", type=int, default=50)
-    parser.add_argument("--requests", type=int, default=3000, help="timed requests per latency run")
     parser.add_argument("--skip-throughput", action="store_true")
-    parser.add_argument("--skip-latency", action="store_true")
     parser.add_argument("--skip-profile", action="store_true", help="no per-stage profile of the worker's job")
     parser.add_argument("--backend", choices=("auto", "postgres", "sqlite"), default="auto")
     args = parser.parse_args()
@@ -661,23 +354,6 @@ def main() -> None:
                 f"{run['workers']:>8} {run['flights']:>8} {run['seconds']:>9.1f} {run['flights_per_min']:>12.1f} {ratio:>11.2f}x"
             )
 
-    if not args.skip_latency:
-        baseline = latency(args.aircraft, args.stored_flights // 10, args.clients, args.requests, postgres)
-        full = latency(args.aircraft, args.stored_flights, args.clients, args.requests, postgres)
-        results["latency"] = {"baseline": baseline, "full": full}
-        print(f"\nendpoint latency, {args.clients} concurrent clients, {args.aircraft} aircraft, {backend}")
-        print(f"{'endpoint':<48} {'p50 ms':>8} {'p99 ms':>8} | {'p50 ms':>8} {'p99 ms':>8} {'p99 ratio':>10}")
-        print(f"{'':<48} {baseline['flights']:>8} flights     | {full['flights']:>8} flights")
-        for run in (baseline, full):
-            if run["non_200_responses"] or run["transport_errors_retried"]:
-                print(f"  {run['flights']} flights: non-200 {run['non_200_responses']}, "
-                      f"transport errors retried {run['transport_errors_retried']}")  # fmt: skip
-        for template, row in full["endpoints"].items():
-            base = baseline["endpoints"][template]
-            print(
-                f"{template:<48} {base['p50_ms']:>8.1f} {base['p99_ms']:>8.1f} | {row['p50_ms']:>8.1f} "
-                f"{row['p99_ms']:>8.1f} {row['p99_ms'] / base['p99_ms']:>9.2f}x"
-            )
     out = RESULTS / "pipeline.json"
     out.write_text(json.dumps(results, indent=2, default=str) + "\n")
     print(f"\nwrote {out}")

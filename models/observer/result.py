@@ -11,8 +11,9 @@ from models.gear.result import AXLE_LOAD_COMPONENTS
 
 #: bump when the result changes for the same input (loads, or loads becoming an ObserverError): an
 #: observation stored under another version is not reused. 1.1: an implausible touchdown gross weight
-#: or CG is an ObserverError (1.0 turned it into loads). 1.2: angular acceleration low-passed at 20 Hz
-OBSERVER_VERSION = "observer-1.2"
+#: or CG is an ObserverError (1.0 turned it into loads). 1.2: angular acceleration low-passed at 20 Hz.
+#: 1.3: prescribed phase by velocity Verlet with linearly implicit strut damping (as models.gear)
+OBSERVER_VERSION = "observer-1.3"
 
 
 class ObserverError(ValueError):
@@ -24,7 +25,8 @@ class ObserverOptions:
     """Observer settings; the defaults give the converged, recommended result.
 
     - ``output_rate`` Hz of the returned load series (the simulation runs at ``1 / time_step``).
-    - ``time_step`` s, semi-implicit Euler on the gear coordinates; stable up to 0.5 ms like the base model.
+    - ``time_step`` s: free phase semi-implicit Euler, prescribed phase velocity Verlet on the gear coordinates
+      with linearly implicit strut damping (``models.gear.dynamics``); at most 0.5 ms.
       Measured against 0.125 ms (3 s touchdowns): Fx, Fz peaks within 0.3 %, Fy 1.5 %, Mz 2.8 %
       (tests/models/observer/test_accuracy.py checks Fx, Fz within 0.5 %).
     - ``landing_duration`` s simulated from each landing's first contact (clipped to the record).

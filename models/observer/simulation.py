@@ -7,7 +7,9 @@
    recorded). The recorded time of that event fixes the contact time on the record.
 2. Prescribed phase: from the event on, the airframe follows the record: attitude from the recorded
    angles, body rates and their derivatives, and the CG acceleration from the IMU specific force
-   integrated (semi-implicit Euler) from the free phase's state. Only the gear coordinates are solved:
+   integrated (semi-implicit Euler) from the free phase's state. Only the gear coordinates are solved, by
+   velocity Verlet with linearly implicit strut damping as ``models.gear.dynamics.integrate`` (observer-1.3;
+   semi-implicit Euler, first order, overstated the damage ~30 % against the converged base model):
    ``M_gg a_g = tau_g - (M_gb a_b + h_g - J_g^T f_ext)``, the bracket from ``rnea`` with the gear
    accelerations zero, ``M_gg`` from ``crba``.
 
@@ -278,15 +280,23 @@ class ObserverModel:
         base_q, base_v, base_a, side = self.base_trajectory(
             q, v, start + record_offset + np.arange(n) * h, motion, heading_reference, velocity
         )
-        q, v, a = q.copy(), v.copy(), np.zeros(model.nv)
+        q, v, a, half = q.copy(), v.copy(), np.zeros(model.nv), np.zeros(model.nv)
         recorder = _Recorder(self, n // stride + 1, lateral)
-        for i in range(n):
-            _prescribed_step(q, v, a, h, base_q, base_v, base_a, i)
-            self.gear_forces.advance(h)  # tyre relaxation state to this step (models.gear v1.2)
-            self.gear_acceleration(q, v, a)
-            if i % stride == 0:
-                pin.rnea(model, data, q, v, a, fext)
-                recorder(start + i * h, side[i])
+        forces = self.gear_forces
+        forces.implicit_strut_damping(h)
+        try:
+            for i in range(n):
+                _prescribed_step(q, v, a, half, h, base_q, base_v, base_a, i)
+                forces.advance(h)  # tyre relaxation state to this step (models.gear v1.2)
+                forces.previous_acceleration[6:] = a[6:]
+                self.gear_acceleration(q, v, a)  # at the predicted gear velocity
+                if i > 0:
+                    v[6:] = half[6:] + 0.5 * h * a[6:]
+                if i % stride == 0:
+                    pin.rnea(model, data, q, v, a, fext)
+                    recorder(start + i * h, side[i])
+        finally:
+            forces.implicit_strut_damping(0.0)
         history = recorder.history()
         if not np.isfinite(history.axle_load).all():
             first = history.time[~np.isfinite(history.axle_load).all(axis=(0, 2))][0] + record_offset
@@ -353,20 +363,22 @@ def _prescribed_step(
     q: np.ndarray,
     v: np.ndarray,
     a: np.ndarray,
+    half: np.ndarray,
     h: float,
     base_q: np.ndarray,
     base_v: np.ndarray,
     base_a: np.ndarray,
     i: int,
 ) -> None:
-    """Step ``i`` of the prescribed phase: semi-implicit Euler of the gear coordinates from step ``i - 1``
-    (``v_g += h a_g``, ``q_g += h v_g``; none at ``i`` = 0), then the prescribed free-flyer state of step ``i``
-    (one compiled call instead of seven numpy slice operations; speed)."""
+    """Step ``i`` of the prescribed phase: the velocity-Verlet predictor of the gear coordinates from step
+    ``i - 1`` as ``models.gear.dynamics.integrate`` (``half = v_g + h/2 a_g``, ``q_g += h half``, ``v_g`` the
+    predicted ``half + h/2 a_g`` for the velocity-dependent forces; none at ``i`` = 0; the caller corrects
+    ``v_g = half + h/2 a_g+``), then the prescribed free-flyer state of step ``i`` (one compiled call)."""
     if i > 0:
         for k in range(6, v.size):
-            v[k] += h * a[k]
-        for k in range(6, v.size):
-            q[k + 1] += h * v[k]
+            half[k] = v[k] + 0.5 * h * a[k]
+            q[k + 1] += h * half[k]
+            v[k] = half[k] + 0.5 * h * a[k]
     q[:7] = base_q[i]
     v[:6] = base_v[i]
     a[:6] = base_a[i]

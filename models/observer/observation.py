@@ -114,7 +114,7 @@ def check_options(options: ObserverOptions) -> None:
     """Raise :class:`ObserverError` for options outside their valid ranges."""
     checks = {
         "output_rate": options.output_rate > 0,
-        "time_step": 0 < options.time_step <= 5e-4,
+        "time_step": 0 < options.time_step <= 1e-3,
         "landing_duration": options.landing_duration > 0,
         "wheel_speed_threshold": options.wheel_speed_threshold > 0,
         "ambient_temperature": options.ambient_temperature > 0,

@@ -13,7 +13,7 @@ from models.gear.result import AXLE_LOAD_COMPONENTS
 #: observation stored under another version is not reused. 1.1: an implausible touchdown gross weight
 #: or CG is an ObserverError (1.0 turned it into loads). 1.2: angular acceleration low-passed at 20 Hz.
 #: 1.3: prescribed phase by velocity Verlet with linearly implicit strut damping (as models.gear)
-OBSERVER_VERSION = "observer-1.3"
+OBSERVER_VERSION = "observer-1.4"
 
 
 class ObserverError(ValueError):
@@ -26,9 +26,10 @@ class ObserverOptions:
 
     - ``output_rate`` Hz of the returned load series (the simulation runs at ``1 / time_step``).
     - ``time_step`` s: free phase semi-implicit Euler, prescribed phase velocity Verlet on the gear coordinates
-      with linearly implicit strut damping (``models.gear.dynamics``); at most 0.5 ms.
-      Measured against 0.125 ms (3 s touchdowns): Fx, Fz peaks within 0.3 %, Fy 1.5 %, Mz 2.8 %
-      (tests/models/observer/test_accuracy.py checks Fx, Fz within 0.5 %).
+      with linearly implicit strut damping (``models.gear.dynamics``); at most 1 ms. observer-1.4 runs at 1 ms:
+      against the base model (52 scenarios) Fx/Fz impact P95 1.37 / 0.50 % and damage ratio median 1.019,
+      at 0.5 ms 1.40 / 0.45 % and 1.048, at 0.25 ms the same floor, for 0.63x the CPU of 0.5 ms
+      (tests/models/observer/test_accuracy.py checks Fx, Fz within 0.5 % of a quarter step).
     - ``landing_duration`` s simulated from each landing's first contact (clipped to the record).
     - ``wheel_speed_threshold`` rad/s: the free simulation ends when a simulated main wheel passes it,
       aligned with the recorded crossing (paper sec. 4.1, omega_w,th).
@@ -54,7 +55,7 @@ class ObserverOptions:
     """
 
     output_rate: float = 1000.0
-    time_step: float = 5e-4
+    time_step: float = 1e-3
     landing_duration: float = 3.0
     wheel_speed_threshold: float = 20.0
     ambient_temperature: float = 288.15

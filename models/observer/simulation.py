@@ -8,8 +8,9 @@
 2. Prescribed phase: from the event on, the airframe follows the record: attitude from the recorded
    angles, body rates and their derivatives, and the CG acceleration from the IMU specific force
    integrated (semi-implicit Euler) from the free phase's state. Only the gear coordinates are solved, by
-   velocity Verlet with linearly implicit strut damping as ``models.gear.dynamics.integrate`` (observer-1.3;
-   semi-implicit Euler, first order, overstated the damage ~30 % against the converged base model):
+   velocity Verlet with linearly implicit strut damping as ``models.gear.dynamics.integrate``
+   (observer-1.3; at 1 ms since observer-1.4; semi-implicit Euler, first order, overstated the damage ~30 %
+   against the converged base model):
    ``M_gg a_g = tau_g - (M_gb a_b + h_g - J_g^T f_ext)``, the bracket from ``rnea`` with the gear
    accelerations zero, ``M_gg`` from ``crba``.
 

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable, Iterator
 from datetime import UTC, datetime
 from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar, cast
 
+import orjson
 from sqlalchemy import CursorResult, DateTime, Dialect, Engine, MetaData, create_engine, event, make_url
 from sqlalchemy.orm import DeclarativeBase, Session, sessionmaker
 from sqlalchemy.sql.dml import UpdateBase
@@ -81,16 +83,39 @@ def pool_options() -> dict[str, Any]:
     }
 
 
+def json_dumps(value: Any) -> str:
+    """JSON text of a JSON column's value (orjson: the streaming rainflow state of every component is written at
+    each flight). Refuses NaN and infinities as PostgreSQL does, on every backend (orjson would write null)."""
+    text = orjson.dumps(value, option=orjson.OPT_NON_STR_KEYS).decode()
+    if "null" in text and _has_non_finite(value):
+        raise ValueError("JSON column value holds NaN or infinity")
+    return text
+
+
+def _has_non_finite(value: Any) -> bool:
+    if isinstance(value, float):
+        return not math.isfinite(value)
+    if isinstance(value, dict):
+        return any(_has_non_finite(v) for v in value.values())
+    if isinstance(value, list | tuple):
+        return any(_has_non_finite(v) for v in value)
+    return False
+
+
 def make_engine(url: str) -> Engine:
-    """Engine for ``url`` with the configured pool; SQLite gets foreign keys on, WAL and a busy timeout for
-    concurrent writers."""
+    """Engine for ``url`` with the configured pool and orjson for JSON columns; SQLite gets foreign keys on, WAL
+    and a busy timeout for concurrent writers."""
+    json_options: dict[str, Any] = {"json_serializer": json_dumps, "json_deserializer": orjson.loads}
     if url.startswith("sqlite"):
         database = make_url(url).database or ""
         on_disk = database not in ("", ":memory:")
         if on_disk:
             Path(database).parent.mkdir(parents=True, exist_ok=True)
         engine = create_engine(
-            url, connect_args={"check_same_thread": False, "timeout": 30}, **(pool_options() if on_disk else {})
+            url,
+            connect_args={"check_same_thread": False, "timeout": 30},
+            **json_options,
+            **(pool_options() if on_disk else {}),
         )
 
         @event.listens_for(engine, "connect")
@@ -102,7 +127,7 @@ def make_engine(url: str) -> Engine:
             cursor.close()
 
         return engine
-    return create_engine(url, pool_pre_ping=True, **pool_options())
+    return create_engine(url, pool_pre_ping=True, **json_options, **pool_options())
 
 
 @lru_cache

@@ -191,6 +191,7 @@ def seed_flights(operator_id: int, fleet: dict[str, Any], first: int, last: int)
     from app.fatigue.tables import ComponentFatigueState, DamageContribution, FatigueResult
     from app.flights.tables import Flight, FlightFile
     from app.processing.engine import current_versions
+    from app.processing.fatigue import refresh_life_counters
     from app.processing.tables import FlightObservation, ObservedLanding
 
     versions = current_versions()
@@ -342,11 +343,8 @@ def seed_flights(operator_id: int, fleet: dict[str, Any], first: int, last: int)
                 component_id=component_id, model_version=versions.model_version, rainflow_state={}, damage=[]
             )
             state.flights_counted, state.result_id = n, result.id
-            state.cycles_since_new = n
-            state.certified_life_remaining = 60000 - n
-            state.remaining_cycles = min(result.remaining_flight_cycles, 60000 - n)
-            state.governing_limit = "fatigue" if result.remaining_flight_cycles < 60000 - n else "certified_life"
             session.add(state)
+            refresh_life_counters(session, state, result)
         session.flush()
         refresh_read_summaries(session, component_ids, versions.model_version)
         session.commit()

@@ -20,7 +20,7 @@ from app.config import get_settings
 from app.db import utcnow
 from app.fatigue.schemas import ComponentFatigue, Fatigue, FatigueHistoryPoint, GearFatigue, Installation
 from app.fatigue.tables import ComponentFatigueState, DamageContribution, FatigueResult, ImputedDamageRate
-from app.fleet.service import get_component, get_log_card
+from app.fleet.service import get_component
 from app.fleet.tables import Aircraft, Component, GearPosition, LogCardEntry
 from app.processing.engine import current_versions
 from app.processing.tables import ObservedLanding
@@ -116,8 +116,9 @@ IMPUTATION_SAMPLE = 5000
 
 def refresh_read_summaries(session: Session, component_ids: Iterable[int], model_version: str) -> None:
     """At damage commit (:func:`app.processing.service.sync`, after the components are synced and locked):
-    the components' hard-landing counts, log-card cycles and landings without flight data, and the imputed
-    damage rate of their part numbers, so reads scan no damage rows.
+    the components' hard-landing counts and the imputed damage rate of their part numbers, so reads scan no
+    damage rows (log-card cycles and landings without flight data are kept with the life counters,
+    :func:`app.processing.fatigue.refresh_life_counters`).
 
     The rates are refreshed in (operator, part number) order, each under its row lock, after every component
     lock: concurrent commits of one part number serialise here and the last one sees all their landings.
@@ -129,16 +130,13 @@ def refresh_read_summaries(session: Session, component_ids: Iterable[int], model
         .options(*WITHOUT_STREAMING_STATE)
     ).all()
     for state in states:
-        component = session.get_one(Component, state.component_id)
-        card = get_log_card(session, component.operator_id, component.id)
-        counted = _contributions(component.id, model_version)
-        if card.cycles_as_of is not None:
-            counted = counted.where(DamageContribution.touchdown_at <= card.cycles_as_of)
-        state.log_card_cycles = card.cycles_since_new - component.cycles_since_new_at_induction
-        state.landings_without_data = max(0, state.log_card_cycles - (session.scalar(counted) or 0))
         state.hard_landings = (
             session.scalar(
-                _contributions(component.id, model_version)
+                select(func.count(DamageContribution.id))
+                .where(
+                    DamageContribution.component_id == state.component_id,
+                    DamageContribution.model_version == model_version,
+                )
                 .join(ObservedLanding, ObservedLanding.id == DamageContribution.landing_id)
                 .where(ObservedLanding.hard_landing.is_(True))
             )
@@ -150,13 +148,6 @@ def refresh_read_summaries(session: Session, component_ids: Iterable[int], model
     for operator_id, part_number in sorted(parts):
         _refresh_imputed_damage_rate(session, operator_id, part_number, model_version)
     session.flush()
-
-
-def _contributions(component_id: int, model_version: str) -> Select[int]:
-    """Count of a component's damage rows under ``model_version``."""
-    return select(func.count(DamageContribution.id)).where(
-        DamageContribution.component_id == component_id, DamageContribution.model_version == model_version
-    )
 
 
 def _refresh_imputed_damage_rate(session: Session, operator_id: int, part_number: str, model_version: str) -> None:

@@ -291,15 +291,21 @@ def sync_component(
 
 def refresh_life_counters(session: Session, state_row: ComponentFatigueState, result: FatigueResult) -> None:
     """Cycles since new (log card + landings counted after its latest reading), certified life
-    remaining, and which of it and the fatigue remaining flight cycles governs."""
+    remaining, and which of it and the fatigue remaining flight cycles governs; the cycles the log card
+    counts since induction and, of those, the landings no counted file covers (read summaries)."""
     component = session.get_one(Component, state_row.component_id)
     card = get_log_card(session, component.operator_id, component.id)
-    after_reading = select(func.count()).where(
+    counted = select(func.count()).where(
         DamageContribution.component_id == component.id, DamageContribution.model_version == state_row.model_version
     )
-    if card.cycles_as_of is not None:
-        after_reading = after_reading.where(DamageContribution.touchdown_at > card.cycles_as_of)
-    csn = card.cycles_since_new + (session.scalar(after_reading) or 0)
+    if card.cycles_as_of is None:
+        after_reading = up_to_reading = session.scalar(counted) or 0
+    else:
+        after_reading = session.scalar(counted.where(DamageContribution.touchdown_at > card.cycles_as_of)) or 0
+        up_to_reading = session.scalar(counted.where(DamageContribution.touchdown_at <= card.cycles_as_of)) or 0
+    state_row.log_card_cycles = card.cycles_since_new - component.cycles_since_new_at_induction
+    state_row.landings_without_data = max(0, state_row.log_card_cycles - up_to_reading)
+    csn = card.cycles_since_new + after_reading
     certified = component.life_limit_cycles - csn
     fatigue = result.remaining_flight_cycles
     state_row.cycles_since_new = csn

@@ -16,6 +16,8 @@ from app.fleet.schemas import (
     LogCardEntryCreate,
     LogCardEntryRead,
     LogCardRead,
+    RegistrationChangeCreate,
+    RegistrationChangeRead,
 )
 from app.pagination import Page, Pagination, paginate
 from app.problems import problem_responses, require_json
@@ -66,6 +68,33 @@ def get_aircraft(aircraft_id: PathId, principal: Reader, session: SessionDep) ->
     return AircraftDetail(
         **AircraftRead.model_validate(aircraft).model_dump(), fitted=service.fitted_components(session, aircraft)
     )
+
+
+@router.post(
+    "/aircraft/{aircraft_id}/registration-changes",
+    status_code=status.HTTP_201_CREATED,
+    response_model=RegistrationChangeRead,
+    dependencies=JSON_BODY,
+    responses=WRITE_PROBLEMS,
+)
+def change_registration(
+    aircraft_id: PathId, data: RegistrationChangeCreate, principal: Admin, session: SessionDep
+) -> RegistrationChangeRead:
+    """Re-register the aircraft from ``effective_at`` on. Its flights are kept; a file recorded before the change
+    (by its recorded start) is checked against the registration in force then, one within a day of it against
+    either; a file without a recorded start against any registration the aircraft has held."""
+    change = service.change_registration(session, principal.operator_id, aircraft_id, data, principal.key_id)
+    return RegistrationChangeRead.model_validate(change)
+
+
+@router.get("/aircraft/{aircraft_id}/registration-changes", response_model=Page[RegistrationChangeRead])
+def list_registration_changes(
+    aircraft_id: PathId, principal: Reader, session: SessionDep, page: Pagination, request: Request, response: Response
+) -> Page[RegistrationChangeRead]:
+    """The aircraft's registration changes, oldest first."""
+    service.get_aircraft(session, principal.operator_id, aircraft_id)
+    stmt = service.registration_change_query(principal.operator_id, aircraft_id)
+    return paginate(session, stmt, page, request, response, RegistrationChangeRead)
 
 
 @router.post(

@@ -49,6 +49,23 @@ class AircraftRead(_Output):
     gear_positions: list[GearPositionRead]
 
 
+class RegistrationChangeCreate(_Input):
+    registration: Registration = Field(examples=["D-AGLZ"], description="The registration from ``effective_at`` on.")
+    effective_at: Annotated[UTCTimestamp, AfterValidator(_not_in_future)] = Field(
+        description="When the new registration took effect (timezone required, not in the future, after the "
+        "aircraft's previous change)."
+    )
+
+
+class RegistrationChangeRead(_Output):
+    id: int
+    aircraft_id: int
+    previous_registration: str
+    registration: str
+    effective_at: datetime
+    recorded_at: datetime
+
+
 class FittedComponent(BaseModel):
     """The component in a gear position now, from the log card."""
 

@@ -6,10 +6,11 @@ Every function takes the caller's ``operator_id``; another operator's rows are "
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from datetime import datetime
+from dataclasses import dataclass
+from datetime import datetime, timedelta
 from typing import Any, TypeVarTuple
 
-from sqlalchemy import Row, Select, case, select, update
+from sqlalchemy import Row, Select, case, func, select, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -26,11 +27,13 @@ from app.fleet.schemas import (
     LogCardEntryCreate,
     LogCardEntryRead,
     LogCardRead,
+    RegistrationChangeCreate,
 )
-from app.fleet.tables import Aircraft, Component, GearPosition, LogCardEntry
+from app.fleet.tables import Aircraft, Component, GearPosition, LogCardEntry, RegistrationChange
 from app.problems import Problem
 from app.tenancy import get_owned, not_found, where_equal
 from app.vocabulary import GearPositionName, LogCardEvent
+from models.flight_data.attributes import same_registration
 
 Ts = TypeVarTuple("Ts")
 
@@ -93,6 +96,89 @@ def with_gear_positions(session: Session, aircraft: Sequence[AircraftRead]) -> l
 def get_aircraft(session: Session, operator_id: int, aircraft_id: int) -> Aircraft:
     """One of the operator's aircraft (404 otherwise)."""
     return get_owned(session, Aircraft, operator_id, aircraft_id, "aircraft")
+
+
+#: a file recorded this close to a registration change may name either registration (recorder clocks drift,
+#: and the paperwork's date and the day the new marks are programmed into the recorder differ)
+REGISTRATION_CHANGE_TOLERANCE = timedelta(days=1)
+
+
+@dataclass(frozen=True)
+class RegistrationHistory:
+    """An aircraft's registrations over time: ``current``, and each change (effective time, registration before it,
+    registration after it), oldest first."""
+
+    current: str
+    changes: tuple[tuple[datetime, str, str], ...] = ()
+
+    def valid_at(self, when: datetime | None) -> tuple[str, ...]:
+        """The registrations a file recorded at ``when`` may name: the one in force then, and the other side of a
+        change within :data:`REGISTRATION_CHANGE_TOLERANCE`; every registration the aircraft held if ``when`` is
+        unknown. The one in force (or the current) comes first."""
+        if when is None:
+            return (self.current, *reversed([previous for _, previous, _ in self.changes]))
+        in_force = next((previous for effective, previous, _ in self.changes if when < effective), self.current)
+        near = [
+            name
+            for effective, previous, new in self.changes
+            if abs(when - effective) <= REGISTRATION_CHANGE_TOLERANCE
+            for name in (previous, new)
+        ]
+        return tuple(dict.fromkeys((in_force, *near)))
+
+
+def registration_history(session: Session, aircraft: Aircraft) -> RegistrationHistory:
+    """The registrations ``aircraft`` has held (its changes in effective order)."""
+    change = RegistrationChange
+    rows = session.execute(
+        select(change.effective_at, change.previous_registration, change.registration)
+        .where(change.aircraft_id == aircraft.id)
+        .order_by(change.effective_at)
+    ).all()
+    return RegistrationHistory(aircraft.registration, tuple((r[0], r[1], r[2]) for r in rows))
+
+
+def change_registration(
+    session: Session, operator_id: int, aircraft_id: int, data: RegistrationChangeCreate, key_id: int | None
+) -> RegistrationChange:
+    """Re-register one of the operator's aircraft from ``data.effective_at`` on (committed): 422 if it already has
+    that registration or the change does not follow its latest one, 409 if another of the operator's aircraft
+    has it now. Flights stored before are kept; files recorded before the change may still name the old one."""
+    aircraft = session.scalar(
+        select(Aircraft).where(Aircraft.id == aircraft_id, Aircraft.operator_id == operator_id).with_for_update()
+    )
+    if aircraft is None:
+        raise not_found("aircraft", aircraft_id)
+    if same_registration(data.registration, aircraft.registration):
+        detail = f"aircraft {aircraft_id} is registered {aircraft.registration!r} already"
+        raise Problem(422, "Registration unchanged", detail, "registration-unchanged")
+    latest = session.scalar(
+        select(func.max(RegistrationChange.effective_at)).where(RegistrationChange.aircraft_id == aircraft_id)
+    )
+    if latest is not None and data.effective_at <= latest:
+        detail = f"the change must take effect after the aircraft's latest one ({latest.isoformat()})"
+        raise Problem(422, "Registration change out of order", detail, "registration-change-out-of-order")
+    change = RegistrationChange(
+        aircraft_id=aircraft_id,
+        previous_registration=aircraft.registration,
+        registration=data.registration,
+        effective_at=data.effective_at,
+        recorded_by_key_id=key_id,
+    )
+    aircraft.registration = data.registration
+    session.add(change)
+    _commit_unique(session, f"aircraft {data.registration!r} already exists")
+    return change
+
+
+def registration_change_query(operator_id: int, aircraft_id: int) -> Select[RegistrationChange]:
+    """The changes of one of the operator's aircraft, in effective order (the aircraft checked by the caller)."""
+    return (
+        select(RegistrationChange)
+        .join(Aircraft, Aircraft.id == RegistrationChange.aircraft_id)
+        .where(RegistrationChange.aircraft_id == aircraft_id, Aircraft.operator_id == operator_id)
+        .order_by(RegistrationChange.effective_at, RegistrationChange.id)
+    )
 
 
 # ---------------------------------------------------------------- components

@@ -29,6 +29,22 @@ class Aircraft(Base):
     )
 
 
+class RegistrationChange(Base):
+    """An aircraft's registration changed at ``effective_at`` from ``previous_registration`` to ``registration``
+    (append-only): the files it recorded before then name the previous one."""
+
+    __tablename__ = "aircraft_registration_changes"
+    __table_args__ = (UniqueConstraint("aircraft_id", "effective_at"),)
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    aircraft_id: Mapped[int] = mapped_column(ForeignKey("aircraft.id", ondelete="CASCADE"), index=True)
+    previous_registration: Mapped[str] = mapped_column(String(16))
+    registration: Mapped[str] = mapped_column(String(16))
+    effective_at: Mapped[datetime] = mapped_column(UTCDateTime)
+    recorded_by_key_id: Mapped[int | None] = mapped_column(ForeignKey("api_keys.id", ondelete="SET NULL"))
+    recorded_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
+
+
 class GearPosition(Base):
     """A landing-gear position of an aircraft (``NLG``, ``MLG-L``, ``MLG-R``); created with the aircraft."""
 

@@ -13,7 +13,7 @@ from app.auth.dependencies import FlightReader, Reader, SessionDep, Uploader
 from app.config import Settings, get_settings
 from app.db import run_in_session
 from app.fields import PathId, QueryId
-from app.fleet.service import get_aircraft
+from app.fleet.service import RegistrationHistory, get_aircraft, registration_history
 from app.flights import service
 from app.flights.schemas import (
     FlightDetail,
@@ -76,7 +76,7 @@ async def upload_flight(
     storage = settings.resolved_storage_dir
     length = request.headers.get("content-length", "")
     declared = max(0, int(length) - MULTIPART_OVERHEAD_BYTES) if length.isdigit() else 0  # the file at least
-    registration = await run_in_threadpool(
+    registrations = await run_in_threadpool(
         run_in_session, _before_upload, principal.operator_id, aircraft_id, declared, settings
     )
     async with upload_slot(settings.broker_url, principal.key_prefix, settings.max_concurrent_uploads_per_key):
@@ -99,7 +99,7 @@ async def upload_flight(
         service.register_upload,
         principal.operator_id,
         aircraft_id,
-        registration,
+        registrations,
         principal.key_id,
         staged,
         settings.resolved_storage_dir,
@@ -114,12 +114,14 @@ async def upload_flight(
     return UploadAccepted(flight_id=flight.id, status=flight.status, status_url=status_url, duplicate=job is None)
 
 
-def _before_upload(session: Session, operator_id: int, aircraft_id: int, declared: int, settings: Settings) -> str:
-    """The aircraft's registration, once it is known to exist (404) and the declared body fits the quota
+def _before_upload(
+    session: Session, operator_id: int, aircraft_id: int, declared: int, settings: Settings
+) -> RegistrationHistory:
+    """The aircraft's registrations, once it is known to exist (404) and the declared body fits the quota
     and the disk reserve (507)."""
-    registration = get_aircraft(session, operator_id, aircraft_id).registration
+    registrations = registration_history(session, get_aircraft(session, operator_id, aircraft_id))
     service.check_storage(session, operator_id, declared, settings.resolved_storage_dir, settings, False)
-    return registration
+    return registrations
 
 
 @router.get("/flights", response_model=Page[FlightRead])

@@ -19,6 +19,7 @@ from sqlalchemy.orm import Session
 from app.config import Settings
 from app.db import utcnow
 from app.fleet.schemas import CLOCK_SKEW
+from app.fleet.service import RegistrationHistory
 from app.flights.staging import StagedFile
 from app.flights.tables import Flight, FlightFile
 from app.mappings.service import operator_mapping
@@ -87,12 +88,17 @@ def read_limits(settings: Settings) -> ReadLimits:
 
 
 def check_flight_file(
-    staged: StagedFile, directory: Path, limits: ReadLimits, registration: str, mapping: ParameterMapping = BUILTIN
+    staged: StagedFile,
+    directory: Path,
+    limits: ReadLimits,
+    registrations: RegistrationHistory,
+    mapping: ParameterMapping = BUILTIN,
 ) -> tuple[str, FlightSummary]:
     """Format of the staged file (415 if unknown) and the summary the worker will record, computed by
     the worker's own code after checking structure and that every sample decodes in bounded memory
     (422 if malformed, hostile or larger than the limits), names resolved by the operator's
-    ``mapping``; 422 if the file records another tail number than the aircraft's ``registration``.
+    ``mapping``; 422 if the file records another tail number than the aircraft's registration when it was
+    recorded (:meth:`RegistrationHistory.valid_at`).
     The file is opened read-only, by its path under ``directory`` only."""
     if not staged.path.resolve().is_relative_to(directory.resolve()):
         raise RuntimeError("a staged upload must lie under the staging directory")
@@ -114,24 +120,34 @@ def check_flight_file(
     if summary.recorded_start is not None and summary.recorded_start > utcnow() + CLOCK_SKEW:
         detail = f"{file_format}: the recording starts in the future ({summary.recorded_start.isoformat()})"
         raise Problem(422, "Unreadable flight-data file", detail, "malformed-flight-file")
-    # every tail number the file records must be the aircraft's (a file naming two aircraft confirms neither)
+    # every tail number the file records must be the aircraft's when it was recorded (a file naming two aircraft
+    # confirms neither)
+    valid = registrations.valid_at(summary.recorded_start)
     recorded = next(
-        (t for t in recorded_tail_numbers(header.attributes) if not same_registration(t, registration)), None
+        (t for t in recorded_tail_numbers(header.attributes) if not any(same_registration(t, r) for r in valid)),
+        None,
     )
     if recorded is not None:
+        when = "" if summary.recorded_start is None else f" on {summary.recorded_start.date().isoformat()}"
+        held = " or ".join(map(repr, valid))
         raise Problem(
             422,
             "Tail number mismatch",
-            f"the file was recorded on {recorded!r}, not on aircraft {registration!r} it was uploaded for",
+            f"the file was recorded on {recorded!r}, not on the aircraft it was uploaded for, registered {held}{when}",
             "tail-number-mismatch",
             recorded_tail_number=recorded,
-            registration=registration,
+            registration=valid[0],
         )
     return file_format, summary
 
 
 def _requeue_failed(
-    session: Session, flight: Flight, staged: StagedFile, storage_dir: Path, limits: ReadLimits, registration: str
+    session: Session,
+    flight: Flight,
+    staged: StagedFile,
+    storage_dir: Path,
+    limits: ReadLimits,
+    registrations: RegistrationHistory,
 ) -> ProcessingJob | None:
     """A failed flight's file sent again is processed again (once the cause is fixed, e.g. a reader
     that now reads it): its processing job is queued anew, if the file now passes the upload check."""
@@ -139,7 +155,7 @@ def _requeue_failed(
         return None
     mapping = operator_mapping(session, flight.operator_id)
     session.commit()  # no database connection is held while the file is checked
-    check_flight_file(staged, staging_dir(storage_dir), limits, registration, mapping)
+    check_flight_file(staged, staging_dir(storage_dir), limits, registrations, mapping)
     job = queue_flight_job(session, flight.id)
     session.commit()
     session.refresh(flight)
@@ -150,7 +166,7 @@ def register_upload(
     session: Session,
     operator_id: int,
     aircraft_id: int,
-    registration: str,
+    registrations: RegistrationHistory,
     uploaded_by_key_id: int | None,
     staged: StagedFile,
     storage_dir: Path,
@@ -158,7 +174,7 @@ def register_upload(
 ) -> tuple[Flight, ProcessingJob | None]:
     """Turn a staged upload into flight file + flight + queued processing job, in one transaction.
 
-    ``registration`` is the aircraft's (a file recording another tail number is refused, 422).
+    ``registrations`` are the aircraft's (a file recording another tail number is refused, 422).
     Idempotent by content: a file the operator already sent returns the existing flight and no
     job (also when two identical uploads race: the unique (operator, sha256) decides), unless
     that flight failed: then it is queued again (a re-upload reprocesses it). The staged temp
@@ -170,10 +186,10 @@ def register_upload(
         known = _flight_of_file(session, operator_id, staged.sha256)
         if known is not None:
             flight = _existing(known, aircraft_id)
-            return flight, _requeue_failed(session, flight, staged, storage_dir, limits, registration)
+            return flight, _requeue_failed(session, flight, staged, storage_dir, limits, registrations)
         mapping = operator_mapping(session, operator_id)
         session.commit()  # no database connection is held while the file is checked
-        file_format, _ = check_flight_file(staged, staging_dir(storage_dir), limits, registration, mapping)
+        file_format, _ = check_flight_file(staged, staging_dir(storage_dir), limits, registrations, mapping)
         relative = storage_path(operator_id, staged.sha256, file_format)
         target = storage_dir / relative
         target.parent.mkdir(parents=True, exist_ok=True)

@@ -23,6 +23,17 @@ def test_migrations_create_every_table(settings):
     assert set(inspect(get_engine()).get_table_names()) == set(metadata.tables) | {"alembic_version"}
 
 
+def test_revisions_form_one_line():
+    """One head and no branch: two revisions made in parallel on one parent would stop ``upgrade head``."""
+    from alembic.script import ScriptDirectory
+
+    from app.db import alembic_config
+
+    script = ScriptDirectory.from_config(alembic_config("sqlite://"))
+    assert len(script.get_heads()) == 1
+    assert all(len(r.nextrev) <= 1 for r in script.walk_revisions())
+
+
 def test_revision_downgrades_and_upgrades_cleanly(tmp_path):
     from alembic import command
     from sqlalchemy import create_engine

@@ -101,3 +101,66 @@ def test_a_file_naming_two_aircraft_is_refused_for_either(client, tenant, tmp_pa
     for registration, other in (("G-FDAY", "G-FDAX"), ("G-FDAX", "G-FDAY")):
         refused = post(client, tenant, aircraft(client, tenant, registration), path)
         assert refused.status_code == 422 and refused.json()["recorded_tail_number"] == other, refused.text
+
+
+def change_registration(client, tenant, aircraft_id: int, registration: str, effective_at: str):  # type: ignore[no-untyped-def]
+    body = {"registration": registration, "effective_at": effective_at}
+    return client.post(f"/v1/aircraft/{aircraft_id}/registration-changes", json=body, headers=tenant.headers)
+
+
+def recorded_on(tmp_path: Path, tail: str, start: str | None) -> Path:
+    flight = qar_flight()
+    flight.attributes["tailmark"] = tail
+    if start is not None:
+        flight.attributes["start_datetime"] = start
+    path = tmp_path / f"{tail}-{start}.h5"
+    write_hdf5(flight, path)
+    return path
+
+
+def test_a_re_registered_aircraft_takes_files_recorded_under_the_registration_in_force_then(client, tenant, tmp_path):  # type: ignore[no-untyped-def]
+    """Re-registered D-AGLA -> D-AGLZ on 2025-06-01: a file is checked against the registration in force when it was
+    recorded (a day's tolerance either side of the change), one without a recorded start against either."""
+    target = aircraft(client, tenant, "D-AGLA")
+    changed = change_registration(client, tenant, target, "d-aglz", "2025-06-01T00:00:00Z")
+    assert changed.status_code == 201, changed.text
+    assert (changed.json()["previous_registration"], changed.json()["registration"]) == ("D-AGLA", "D-AGLZ")
+    assert client.get(f"/v1/aircraft/{target}", headers=tenant.headers).json()["registration"] == "D-AGLZ"
+    cases = [
+        ("D-AGLA", "2025-05-01T10:00:00Z", 202),  # before the change, old marks
+        ("D-AGLZ", "2025-05-01T10:00:00Z", 422),  # new marks before the change: another aircraft's file
+        ("D-AGLZ", "2025-07-01T10:00:00Z", 202),
+        ("D-AGLA", "2025-07-01T10:00:00Z", 422),  # old marks long after: another aircraft's (re-issued) marks
+        ("D-AGLA", "2025-06-01T20:00:00Z", 202),  # within a day of the change: recorder not yet reprogrammed
+        ("D-AGLA", None, 202),
+        ("D-AGLZ", None, 202),
+        ("D-AGLB", None, 422),
+    ]
+    for tail, start, expected in cases:
+        response = post(client, tenant, target, recorded_on(tmp_path, tail, start))
+        assert response.status_code == expected, (tail, start, response.text)
+    refused = post(client, tenant, target, recorded_on(tmp_path, "D-AGLZ", "2025-04-01T10:00:00Z")).json()
+    assert (refused["recorded_tail_number"], refused["registration"]) == ("D-AGLZ", "D-AGLA")
+    assert "2025-04-01" in refused["detail"]
+    history = client.get(f"/v1/aircraft/{target}/registration-changes", headers=tenant.headers).json()
+    assert [(c["previous_registration"], c["registration"]) for c in history["items"]] == [("D-AGLA", "D-AGLZ")]
+
+
+def test_registration_changes_are_checked(client, tenant, other_tenant):  # type: ignore[no-untyped-def]
+    target = aircraft(client, tenant, "D-AGLA")
+    aircraft(client, tenant, "D-AGLB")
+    assert change_registration(client, tenant, target, "D-AGLC", "2025-06-01T00:00:00Z").status_code == 201
+    problems = [
+        (change_registration(client, tenant, target, "D-AGLC", "2025-08-01T00:00:00Z"), 422, "registration-unchanged"),
+        (change_registration(client, tenant, target, "D-AGLD", "2025-05-01T00:00:00Z"), 422, "out-of-order"),
+        (change_registration(client, tenant, target, "D-AGLD", "2999-01-01T00:00:00Z"), 422, ""),  # future
+        (change_registration(client, tenant, target, "D-AGLB", "2025-08-01T00:00:00Z"), 409, "conflict"),
+        (change_registration(client, other_tenant, target, "D-AGLE", "2025-08-01T00:00:00Z"), 404, ""),
+    ]
+    for response, status, kind in problems:
+        assert response.status_code == status, response.text
+        assert response.headers["content-type"] == "application/problem+json" and kind in response.json()["type"]
+    assert client.get(f"/v1/aircraft/{target}/registration-changes", headers=other_tenant.headers).status_code == 404
+    assert client.get(f"/v1/aircraft/{target}", headers=tenant.headers).json()["registration"] == "D-AGLC"
+    history = client.get(f"/v1/aircraft/{target}/registration-changes", headers=tenant.headers).json()
+    assert history["total"] == 1

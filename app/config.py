@@ -125,6 +125,18 @@ class Settings(BaseSettings):
     damage_rate_window: int = Field(
         50, ge=1, description="Recent landings whose mean damage against the life's mean gives d (eq. 7)."
     )
+    uncertainty_samples: int = Field(
+        0,
+        ge=0,
+        le=999,
+        description="Monte Carlo parameter samples per processed flight for the P5/P50/P95 load and damage bands "
+        "(low-priority job; 19 or more for a 90 % band; each costs about one observation); 0: no bands.",
+    )
+    uncertainty_specification: FilePath | None = Field(
+        None,
+        description="Uncertainty specification JSON the bands draw from (models/observer format); unset: the "
+        "shipped narrow-body's.",
+    )
 
     @property
     def resolved_database_url(self) -> str:

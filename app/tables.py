@@ -13,6 +13,7 @@ from app.processing.tables import (
     ProcessingJob,
     WorkerHeartbeat,
 )
+from app.uncertainty.tables import ComponentBand, LandingBand
 
 metadata = Base.metadata
 
@@ -20,12 +21,14 @@ __all__ = [
     "Aircraft",
     "ApiKey",
     "Component",
+    "ComponentBand",
     "ComponentFatigueState",
     "DamageContribution",
     "FatigueResult",
     "Flight",
     "FlightFile",
     "GearPosition",
+    "LandingBand",
     "LogCardEntry",
     "FlightObservation",
     "ObservedGearLoads",

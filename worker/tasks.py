@@ -21,7 +21,13 @@ from app.processing.jobs import JobSteps, Outcome, is_transient, run_job
 from app.processing.observation import INPUT_ERRORS
 from app.processing.redispatch import Sweeper, redispatch_stale_jobs
 from app.processing.service import PROCESS_FLIGHT_STEPS, RECOMPUTE_STEPS, forget_worker, record_worker_seen
-from app.processing.task_names import PROCESS_FLIGHT_TASK, RECOMPUTE_FATIGUE_TASK, TASK_BY_KIND
+from app.processing.task_names import (
+    PROCESS_FLIGHT_TASK,
+    RECOMPUTE_FATIGUE_TASK,
+    TASK_BY_KIND,
+    UNCERTAINTY_BAND_TASK,
+)
+from app.uncertainty.service import BAND_STEPS, dispatch_band_of
 from worker.celery_app import celery_app
 
 #: this worker node in ``worker_heartbeats``
@@ -45,14 +51,24 @@ def run_with_retry(
 
 @celery_app.task(name=PROCESS_FLIGHT_TASK, bind=True)
 def process_flight(self: Task, job_id: int) -> str:
-    """Decode, observe and accumulate the damage of the flight of job ``job_id``."""
-    return run_with_retry(self, PROCESS_FLIGHT_STEPS, job_id, expected_errors=INPUT_ERRORS)
+    """Decode, observe and accumulate the damage of the flight of job ``job_id``; then publish its band job."""
+    outcome = run_with_retry(self, PROCESS_FLIGHT_STEPS, job_id, expected_errors=INPUT_ERRORS)
+    if outcome == "succeeded":
+        with get_sessionmaker()() as session:
+            dispatch_band_of(session, job_id)
+    return outcome
 
 
 @celery_app.task(name=RECOMPUTE_FATIGUE_TASK, bind=True)
 def recompute_fatigue(self: Task, job_id: int) -> str:
     """Recompute the fatigue of the component (or operator) of job ``job_id`` from cached observations."""
     return run_with_retry(self, RECOMPUTE_STEPS, job_id, expected_errors=())
+
+
+@celery_app.task(name=UNCERTAINTY_BAND_TASK, bind=True)
+def uncertainty_band(self: Task, job_id: int) -> str:
+    """Monte Carlo load and damage bands of the flight of job ``job_id`` (low-priority queue)."""
+    return run_with_retry(self, BAND_STEPS, job_id, expected_errors=INPUT_ERRORS)
 
 
 def send_job(task_name: str, job_id: int) -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 from datetime import datetime, timedelta
+from enum import Enum
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -22,6 +23,18 @@ from app.problems import Problem
 
 if TYPE_CHECKING:
     from sqlalchemy.orm import Session
+
+#: the band worker's niceness: the Monte Carlo bands yield the cores to the primary path
+BAND_WORKER_NICENESS = 10
+
+
+class WorkerQueue(str, Enum):
+    """Which queues a ``gearlife worker`` consumes."""
+
+    primary = "primary"
+    bands = "bands"
+    all = "all"
+
 
 cli = typer.Typer(no_args_is_help=True, add_completion=False, help="Landing-gear fatigue monitoring service.")
 admin = typer.Typer(no_args_is_help=True, help="Operators and API keys (direct database access).")
@@ -57,21 +70,36 @@ def worker(
     ] = None,
     pool: Annotated[str, typer.Option(help="Celery pool: prefork or solo.")] = "prefork",
     loglevel: Annotated[str, typer.Option(help="Celery log level.")] = "INFO",
+    queue: Annotated[
+        WorkerQueue,
+        typer.Option(
+            help="primary: processing and recomputes; bands: the Monte Carlo bands, one process at nice 10 "
+            "(low priority: the primary path never waits for it); all: both."
+        ),
+    ] = WorkerQueue.primary,
 ) -> None:
-    """Run a Celery worker on the gearlife queue (re-dispatches stale queued jobs at start and periodically).
+    """Run a Celery worker on the gearlife queues (re-dispatches stale queued jobs at start and periodically).
 
     The worker loads its tasks (``worker.tasks``) by name when it starts: ``app`` never imports ``worker``.
     """
     from app.processing.queue import celery_app
+    from app.processing.task_names import BAND_QUEUE, PRIMARY_QUEUE
 
     os.umask(PRIVATE_UMASK)
     concurrency = concurrency or get_settings().worker_concurrency
+    if queue is WorkerQueue.bands:
+        os.nice(BAND_WORKER_NICENESS)
+        concurrency = 1
+    queues = {WorkerQueue.primary: [PRIMARY_QUEUE], WorkerQueue.bands: [BAND_QUEUE]}.get(
+        queue, [PRIMARY_QUEUE, BAND_QUEUE]
+    )
     celery_app.worker_main(
         [
             "worker",
             f"--loglevel={loglevel}",
             f"--pool={pool}",
             f"--concurrency={concurrency}",
+            f"--queues={','.join(queues)}",
             "--without-mingle",
             "--without-gossip",
         ]

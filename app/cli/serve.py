@@ -38,9 +38,9 @@ STABLE_AFTER_S = 60.0
 READY_TIMEOUT_S = 120.0
 
 
-def worker_command() -> list[str]:
-    """The ``gearlife worker`` command line, run with this interpreter."""
-    return [sys.executable, "-m", "app.cli.main", "worker"]
+def worker_command(queue: str = "primary") -> list[str]:
+    """The ``gearlife worker`` command line for ``queue`` (``primary`` or ``bands``), run with this interpreter."""
+    return [sys.executable, "-m", "app.cli.main", "worker", "--queue", queue]
 
 
 def api_command(host: str, port: int, workers: int) -> list[str]:
@@ -178,6 +178,8 @@ def serve(settings: Settings, host: str, port: int, demo: bool = False) -> int:
             children.append(Supervised("embedded Redis", lambda: redis.start().process))
             log.info("embedded Redis on %s", settings.embedded_redis_socket)
         children.append(Supervised("worker", lambda: start_child(worker_command())))
+        if settings.uncertainty_samples:  # Monte Carlo bands: their own low-priority worker
+            children.append(Supervised("band worker", lambda: start_child(worker_command("bands"))))
         children.append(Supervised("api", lambda: start_child(api_command(host, port, settings.api_workers))))
         for supervised in children:
             supervised.start()

@@ -7,6 +7,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, Field
 
+from app.uncertainty.schemas import FatigueBand
 from app.vocabulary import GearPositionName
 
 
@@ -34,6 +35,11 @@ class Fatigue(BaseModel):
     coverage: dict[str, Any] | None
     provenance: dict[str, Any] | None
     computed_at: datetime | None
+    band: FatigueBand | None = Field(
+        None,
+        description="Monte Carlo P5/P50/P95 of D_LG, FI and remaining flight cycles over parameter uncertainty, "
+        "with the share of counted landings it covers (null: bands off or none computed yet).",
+    )
 
 
 class Installation(BaseModel):

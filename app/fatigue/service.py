@@ -12,7 +12,7 @@ from collections.abc import Iterable
 from typing import Any, Literal
 
 import numpy as np
-from sqlalchemy import ColumnElement, Select, and_, case, func, or_, select, true
+from sqlalchemy import ColumnElement, Select, and_, case, false, func, or_, select, true
 from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.orm import Session, defer
 
@@ -25,6 +25,8 @@ from app.fleet.tables import Aircraft, Component, GearPosition, LogCardEntry
 from app.processing.engine import current_versions
 from app.processing.tables import ObservedLanding
 from app.tenancy import not_found, where_equal
+from app.uncertainty.service import current_band_version, fatigue_band
+from app.uncertainty.tables import ComponentBand
 from app.vocabulary import LogCardEvent
 
 #: fleet-summary sort keys
@@ -54,7 +56,10 @@ def model_version() -> str:
 
 
 def fatigue_of(
-    state: ComponentFatigueState | None, result: FatigueResult | None, coverage: dict[str, Any] | None
+    state: ComponentFatigueState | None,
+    result: FatigueResult | None,
+    coverage: dict[str, Any] | None,
+    band: ComponentBand | None,
 ) -> Fatigue:
     """The API view of a state row, its assessment and coverage (all null before the first landing)."""
     counted = result if state is not None and result is not None and result.flight_cycles > 0 else None
@@ -76,6 +81,7 @@ def fatigue_of(
         coverage=coverage,
         provenance=result.provenance if result is not None else None,
         computed_at=result.computed_at if result is not None else None,
+        band=fatigue_band(result, band) if state is not None else None,
     )
 
 
@@ -249,8 +255,10 @@ def imputed_coverage(
 
 def with_fatigue(stmt: Select[*tuple[Any, ...]]) -> Select[*tuple[Any, ...]]:
     """``stmt`` (joining :class:`Component`) outer-joined to the component's state, assessment and part-number
-    rate under the model version in force, and the imputed figures: the columns :func:`fatigue_of_row` reads."""
+    rate under the model version in force, the imputed figures and the band under the bands in force: the
+    columns :func:`fatigue_of_row` reads."""
     version = model_version()
+    band_version = current_band_version()
     return (
         stmt.add_columns(
             ComponentFatigueState,
@@ -258,6 +266,7 @@ def with_fatigue(stmt: Select[*tuple[Any, ...]]) -> Select[*tuple[Any, ...]]:
             ImputedDamageRate,
             FATIGUE_INDEX_WITH_IMPUTED,
             REMAINING_FLIGHT_CYCLES_WITH_IMPUTED,
+            ComponentBand,
         )
         .outerjoin(
             ComponentFatigueState,
@@ -272,19 +281,27 @@ def with_fatigue(stmt: Select[*tuple[Any, ...]]) -> Select[*tuple[Any, ...]]:
                 ImputedDamageRate.model_version == version,
             ),
         )
-        .options(*WITHOUT_STREAMING_STATE)
+        .outerjoin(
+            ComponentBand,
+            and_(
+                ComponentBand.component_id == Component.id,
+                ComponentBand.model_version == version,
+                ComponentBand.band_version == band_version if band_version is not None else false(),
+            ),
+        )
+        .options(*WITHOUT_STREAMING_STATE, defer(ComponentBand.damage_ratios))
     )
 
 
 def fatigue_of_row(component: Component, row: Any) -> Fatigue:
-    """The fatigue of ``component`` from the last five columns of a :func:`with_fatigue` row."""
-    state, result, rate, *with_imputed = row[-5:]
+    """The fatigue of ``component`` from the last six columns of a :func:`with_fatigue` row."""
+    state, result, rate, *with_imputed, band = row[-6:]
     coverage = (
         None
         if state is None or result is None
         else imputed_coverage(result.coverage, component, state, rate, tuple(with_imputed))
     )
-    return fatigue_of(state, result, coverage)
+    return fatigue_of(state, result, coverage, band)
 
 
 def component_fatigue(session: Session, operator_id: int, component_id: int) -> ComponentFatigue:

@@ -10,13 +10,14 @@ from __future__ import annotations
 import logging
 
 from celery import Celery
+from kombu import Queue
 from sqlalchemy.exc import SQLAlchemyError
 
 from app.config import get_settings
 from app.db import get_sessionmaker, utcnow
 from app.observability import tasks as observability
 from app.processing.redispatch import mark_dispatched
-from app.processing.task_names import TASK_BY_KIND
+from app.processing.task_names import BAND_QUEUE, PRIMARY_QUEUE, TASK_BY_KIND, UNCERTAINTY_BAND_TASK
 
 #: at most ~1 s of retrying before giving up (the upload has already been committed)
 PUBLISH_RETRY_POLICY = {"max_retries": 2, "interval_start": 0.0, "interval_step": 0.5, "interval_max": 0.5}
@@ -44,7 +45,10 @@ def make_celery() -> Celery:
         broker_connection_retry_on_startup=True,
         broker_transport_options={"visibility_timeout": 3600},
         worker_hijack_root_logger=False,
-        task_default_queue="gearlife",
+        task_default_queue=PRIMARY_QUEUE,
+        # a worker started without -Q consumes both; `gearlife worker` picks one (see app.cli.main.worker)
+        task_queues=(Queue(PRIMARY_QUEUE), Queue(BAND_QUEUE)),
+        task_routes={UNCERTAINTY_BAND_TASK: {"queue": BAND_QUEUE}},
     )
     return app
 

@@ -12,11 +12,21 @@ from app.processing.tables import PROCESS_FLIGHT, RECOMPUTE_FATIGUE, ProcessingJ
 
 def queue_flight_job(session: Session, flight_id: int) -> ProcessingJob | None:
     """Queue the flight's job again (reprocess); None if it is queued or running already. Caller commits."""
+    job = queue_job_of_flight(session, flight_id, PROCESS_FLIGHT)
+    session.execute(
+        update(Flight).where(Flight.id == flight_id, Flight.status == "failed").values(status="received", error=None)
+    )
+    return job
+
+
+def queue_job_of_flight(session: Session, flight_id: int, kind: str) -> ProcessingJob | None:
+    """Queue the flight's job of ``kind`` (one per flight and kind; again once finished); None if it is queued
+    or running already. Caller commits."""
     job = session.scalars(
-        select(ProcessingJob).where(ProcessingJob.flight_id == flight_id, ProcessingJob.kind == PROCESS_FLIGHT)
+        select(ProcessingJob).where(ProcessingJob.flight_id == flight_id, ProcessingJob.kind == kind)
     ).one_or_none()
     if job is None:
-        job = ProcessingJob(flight_id=flight_id, kind=PROCESS_FLIGHT, status="queued")
+        job = ProcessingJob(flight_id=flight_id, kind=kind, status="queued")
         session.add(job)
         session.flush()
         return job
@@ -25,9 +35,6 @@ def queue_flight_job(session: Session, flight_id: int) -> ProcessingJob | None:
         update(ProcessingJob)
         .where(ProcessingJob.id == job.id, ProcessingJob.status.in_(("succeeded", "failed")))
         .values(status="queued", dispatched_at=None, error=None, result=None, started_at=None, finished_at=None),
-    )
-    session.execute(
-        update(Flight).where(Flight.id == flight_id, Flight.status == "failed").values(status="received", error=None)
     )
     return job if requeued == 1 else None
 

@@ -7,6 +7,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from app.uncertainty.schemas import GearLandingBand
 from app.vocabulary import GearPositionName, JobStatus
 
 
@@ -19,6 +20,9 @@ class GearLanding(BaseModel):
     component_id: int | None = Field(description="Component the log card had fitted at touchdown (null: none).")
     damage_increment: float | None = Field(description="Rise of the component's D_LG from this landing.")
     fatigue_index_after: float | None
+    band: GearLandingBand | None = Field(
+        None, description="Monte Carlo load and damage band of this gear (null: bands off or not computed yet)."
+    )
 
 
 class LandingRead(BaseModel):

@@ -40,11 +40,12 @@ from app.processing.observation import (
     record_observation,
 )
 from app.processing.queue import dispatch_job
-from app.processing.scheduling import queue_flight_job, queue_recompute
+from app.processing.scheduling import queue_flight_job, queue_job_of_flight, queue_recompute
 from app.processing.schemas import FlightProcessing, GearLanding, GearLoadSeries, LandingLoads, LandingRead
 from app.processing.tables import (
     PROCESS_FLIGHT,
     RECOMPUTE_FATIGUE,
+    UNCERTAINTY_BAND,
     FlightObservation,
     ObservedGearLoads,
     ObservedLanding,
@@ -52,6 +53,13 @@ from app.processing.tables import (
     WorkerHeartbeat,
 )
 from app.tenancy import not_found
+from app.uncertainty.service import (
+    band_config,
+    flights_without_band,
+    gear_landing_band,
+    landing_bands,
+    refresh_component_bands,
+)
 
 log = logging.getLogger(__name__)
 
@@ -127,6 +135,8 @@ def record_flight(session: Session, claim: Claim, outcome: FlightOutcome) -> Non
         session.scalars(select(ObservedLanding).where(ObservedLanding.observation_id == observation.id)).all()
     )
     sync(session, components_of_landings(session, flight.aircraft_id, landings), versions)
+    if landings and band_config(versions) is not None:  # published once this commits (worker.tasks)
+        queue_job_of_flight(session, flight.id, UNCERTAINTY_BAND)
     flight.status = "processed"
     flight.error = None
     flight.parameters = summary.parameters
@@ -172,8 +182,11 @@ def load_components(session: Session, claim: Claim) -> list[int]:
 
 
 def record_recompute(session: Session, claim: Claim, component_ids: list[int]) -> None:
-    """Bring every component's accumulation up to date under the versions in force."""
-    sync(session, set(component_ids), current_versions())
+    """Bring every component's accumulation, and its band, up to date under the versions in force (a log-card
+    entry or a new model moves landings between components: their bands follow)."""
+    versions = current_versions()
+    sync(session, set(component_ids), versions)
+    refresh_component_bands(session, component_ids, versions)
 
 
 def recompute_digest(component_ids: list[int]) -> dict[str, Any]:
@@ -243,6 +256,7 @@ def flight_processing(session: Session, flight: Flight) -> FlightProcessing | No
         .where(ObservedGearLoads.landing_id.in_([landing.id for landing in landings]))
         .order_by(ObservedGearLoads.position)
     ).all()
+    bands = landing_bands(session, flight.id, versions)
     contributions = {
         (c.landing_id, c.position): c
         for c in session.scalars(
@@ -263,6 +277,9 @@ def flight_processing(session: Session, flight: Flight) -> FlightProcessing | No
             component_id=counted.component_id if counted else None,
             damage_increment=counted.damage_increment if counted else None,
             fatigue_index_after=counted.fatigue_index if counted else None,
+            band=gear_landing_band(
+                bands.get((row.landing_id, row.position)), counted.damage_increment if counted else None
+            ),
         )
 
     return FlightProcessing(
@@ -330,8 +347,9 @@ def flight_job(session: Session, flight_id: int) -> ProcessingJob:
 def recompute(
     session: Session, operator_id: int, component_id: int | None
 ) -> tuple[ProcessingJob, list[ProcessingJob]]:
-    """Queue (committed) and publish a recompute job, and a process job for every processed flight of the
-    operator without an observation under the versions in force (a new observer or aircraft definition)."""
+    """Queue (committed) and publish a recompute job, a process job for every processed flight of the operator
+    without an observation under the versions in force (a new observer or aircraft definition) and, with bands
+    on, a band job for every processed flight without a band under them."""
     versions = current_versions()
     current = select(FlightObservation.flight_id).where(
         FlightObservation.observer_version == versions.observer_version,
@@ -341,9 +359,14 @@ def recompute(
         Flight.operator_id == operator_id, Flight.status == "processed", Flight.id.not_in(current)
     )
     flight_jobs = [job for flight_id in session.scalars(stale).all() if (job := queue_flight_job(session, flight_id))]
+    band_jobs = [  # a new fatigue model or sample count: the observations stay, the bands are new
+        job
+        for flight_id in flights_without_band(session, operator_id, versions)
+        if (job := queue_job_of_flight(session, flight_id, UNCERTAINTY_BAND))
+    ]
     job = queue_recompute(session, operator_id, component_id)
     session.commit()
-    for queued in [*flight_jobs, job]:
+    for queued in [*flight_jobs, job, *band_jobs]:
         dispatch_job(queued.id, queued.kind)
     session.refresh(job)
     return job, flight_jobs

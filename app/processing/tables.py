@@ -21,13 +21,16 @@ from app.vocabulary import JobStatus
 PROCESS_FLIGHT = "process_flight"
 #: a component's (or the fleet's) job: recompute fatigue from the cached observations
 RECOMPUTE_FATIGUE = "recompute_fatigue"
-JOB_KINDS = (PROCESS_FLIGHT, RECOMPUTE_FATIGUE)
+#: a processed flight's low-priority job: Monte Carlo load and damage bands (app.uncertainty)
+UNCERTAINTY_BAND = "uncertainty_band"
+JOB_KINDS = (PROCESS_FLIGHT, RECOMPUTE_FATIGUE, UNCERTAINTY_BAND)
 
 
 class ProcessingJob(Base):
     """A unit of background work; state lives here, not in Redis.
 
-    ``process_flight`` jobs have a ``flight_id`` (one per flight); ``recompute_fatigue`` jobs a
+    ``process_flight`` and ``uncertainty_band`` jobs have a ``flight_id`` (one of each per flight);
+    ``recompute_fatigue`` jobs a
     ``component_id``, or neither for the whole operator (``operator_id``).
     """
 

@@ -11,6 +11,14 @@ once and reused by every sample (per sample only the gear forces, the Pinocchio 
 Bands are distribution-free prediction intervals (:func:`prediction_band`): for ``n`` samples the order
 statistics ``x_(k)`` and ``x_(n+1-k)``, ``k = floor(0.05 (n + 1))``, which hold a further draw from the
 same distribution with probability ``(n + 1 - 2k) / (n + 1)`` >= 0.9 for n >= 19 (n = 19: min and max).
+
+Damage: :meth:`UncertainLoads.damage_samples` gives a landing's damage counted alone
+(:func:`landing_damage`: airborne zero, the touchdown, the static ground load, residue closed) nominally
+and per sample. Over many landings the samples are common random numbers (the same ``seed``, so sample
+``i`` is the same parameter draw on every flight of one aircraft definition): a component's band is the
+order statistic over samples of the per-sample sums, :func:`damage_ratio_band`, never a sum of per-landing
+quantiles (which would widen the band with every landing as if the parameters changed from one landing to
+the next).
 """
 
 from __future__ import annotations
@@ -26,13 +34,14 @@ from typing import Any
 
 import numpy as np
 
+from models.fatigue import FatigueModel, landing_load_history, static_axle_load
 from models.flight_data import FlightData
 from models.flight_data.parameters import to_si_factor
 from models.gear.definition import GearDefinition, GearParameters
 from models.observer.channels import read_channels
 from models.observer.definition import DATA_DIR, AircraftDefinition
 from models.observer.observation import check_options, observe_channels
-from models.observer.result import ObservedLoads, ObserverError, ObserverOptions
+from models.observer.result import ObservedLanding, ObservedLoads, ObserverError, ObserverOptions
 
 DEFAULT_UNCERTAINTY = DATA_DIR / "uncertainty_v1.json"
 FORMAT = "gearlife-observer-uncertainty"
@@ -40,6 +49,8 @@ FORMAT = "gearlife-observer-uncertainty"
 BAND_COVERAGE = 0.9
 #: axes of a 3-vector parameter (``"axes": 3``)
 AXES = ("x", "y", "z")
+#: axle-load components, in the column order of ``axle_load``
+LOAD_COMPONENTS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 
 
 @dataclass(frozen=True)
@@ -226,6 +237,15 @@ class Band:
         return self.p5 <= value <= self.p95
 
 
+def band_coverage(n: int) -> float:
+    """Probability ``(n + 1 - 2k) / (n + 1)`` that a :func:`prediction_band` of ``n`` samples holds a further
+    draw (0 for no samples)."""
+    if n <= 0:
+        return 0.0
+    k = max(1, int(math.floor(0.5 * (1.0 - BAND_COVERAGE) * (n + 1) + 1e-9)))
+    return max(0.0, (n + 1 - 2 * k) / (n + 1))
+
+
 def prediction_band(values: Iterable[float]) -> Band:
     """Distribution-free prediction band of finite ``values``: ``x_(k)``, median, ``x_(n+1-k)`` with
     ``k = max(1, floor(0.05 (n + 1)))`` (module docstring); NaN for no values."""
@@ -252,14 +272,66 @@ class UncertainLoads:
         """The samples' observations that succeeded."""
         return [o for o in self.observations if o is not None]
 
-    def peak_band(self, landing: int, position: str, component: str) -> Band:
-        """Band of the peak of ``component`` (``"Fz"``...) of gear ``position`` in landing ``landing``:
-        per sample the extreme of the nominal peak's sign (signs cannot swap between samples)."""
-        k = ("Fx", "Fy", "Fz", "Mx", "My", "Mz").index(component)
+    def _sample_landing(self, observation: ObservedLoads | None, landing: int) -> ObservedLanding | None:
+        """The sample's landing ``landing``; None where the sample failed or found other landings."""
+        if observation is None or len(observation.landings) != len(self.nominal.landings):
+            return None
+        return observation.landings[landing]
+
+    def peak_samples(self, landing: int, position: str, component: str) -> np.ndarray:
+        """Per sample (n,) the peak of ``component`` (``"Fx"``...) of gear ``position`` in landing
+        ``landing``: the extreme of the nominal peak's sign (signs cannot swap between samples), N or N·m;
+        NaN where the sample could not be observed."""
+        k = LOAD_COMPONENTS.index(component)
         sign = math.copysign(1.0, self.nominal.landings[landing].gears[position].peaks[component][0])
-        return prediction_band(
-            sign * float((sign * o.landings[landing].gears[position].axle_load[:, k]).max()) for o in self.observed
-        )
+        peaks = []
+        for observation in self.observations:
+            drawn = self._sample_landing(observation, landing)
+            peaks.append(
+                math.nan if drawn is None else sign * float((sign * drawn.gears[position].axle_load[:, k]).max())
+            )
+        return np.array(peaks, dtype=float)
+
+    def peak_band(self, landing: int, position: str, component: str) -> Band:
+        """Band of :meth:`peak_samples`."""
+        return prediction_band(self.peak_samples(landing, position, component))
+
+    def damage_samples(self, model: FatigueModel, landing: int, position: str) -> tuple[float, np.ndarray]:
+        """Damage of gear ``position`` in landing ``landing`` counted alone (:func:`landing_damage`, each
+        sample at its own gross weight): nominal, and per sample (n,) with NaN where a sample failed."""
+        nominal = self.nominal.landings[landing]
+        damage = []
+        for observation in self.observations:
+            drawn = self._sample_landing(observation, landing)
+            damage.append(math.nan if drawn is None else landing_damage(model, drawn, position))
+        return landing_damage(model, nominal, position), np.array(damage, dtype=float)
+
+
+def landing_damage(model: FatigueModel, landing: ObservedLanding, position: str) -> float:
+    """D_LG of one landing of gear ``position`` counted alone: its flight-cycle history (airborne zero, the
+    observed touchdown, the static ground load at the landing's gross weight) streamed from a fresh state,
+    the residue's half cycles included (:meth:`FatigueModel.assess`)."""
+    history = landing_load_history(landing.gears[position].axle_load, static_axle_load(position, landing.gross_weight))
+    step = model.flight(model.new_state(), history)
+    return float(model.assess(step.damage, step.state, flight_cycles=1).gear_damage)
+
+
+def damage_ratio_band(nominal: np.ndarray, samples: np.ndarray) -> tuple[Band, np.ndarray]:
+    """Band of the damage ratio over several landings of one component, and the per-sample ratios (m,).
+
+    ``nominal`` (landings,) and ``samples`` (landings, n) are :meth:`UncertainLoads.damage_samples` of each
+    landing with common random numbers. Per sample ``s`` the ratio ``q_s = sum_l samples[l, s] /
+    sum_l nominal[l]`` (the per-sample sum, not a sum of quantiles); a sample NaN on any landing is left
+    out. NaN band when no landing or no usable sample, or no nominal damage."""
+    samples = np.asarray(samples, dtype=float)
+    if samples.ndim != 2 or samples.shape[0] != len(nominal):
+        raise ValueError(f"samples must have shape ({len(nominal)}, n), got {samples.shape}")
+    total = float(np.sum(nominal))
+    usable = np.all(np.isfinite(samples), axis=0)
+    if total <= 0.0 or not usable.any():
+        return Band(math.nan, math.nan, math.nan), np.empty(0)
+    ratios = samples[:, usable].sum(axis=0) / total
+    return prediction_band(ratios), ratios
 
 
 def observe_uncertainty(

@@ -4,6 +4,7 @@ browser logs no error, and a screenshot of each page is written to ``var/screens
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -41,8 +42,10 @@ def synth_files(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
 
 
 @pytest.fixture
-def processed_fleet(client, tenant, start_worker, synth_files) -> dict:  # type: ignore[no-untyped-def]  # noqa: F811
-    """Aircraft D-AGLA with both main-gear struts installed, its flights uploaded and processed by a worker."""
+def processed_fleet(client, tenant, start_worker, synth_files, reconfigure) -> dict:  # type: ignore[no-untyped-def]  # noqa: F811
+    """Aircraft D-AGLA with both main-gear struts installed, its flights uploaded and processed by a worker,
+    with Monte Carlo bands of 3 samples."""
+    reconfigure(uncertainty_samples=3)
     # MLG-L inducted used: its cycles before monitoring are charged an imputed damage
     ids: dict = aircraft_with_main_gears(client, tenant, cycles_at_induction={"MLG-L": 5000})
     ids["flights"] = [upload(client, tenant, ids["aircraft"], path).json()["flight_id"] for path in synth_files]
@@ -50,6 +53,14 @@ def processed_fleet(client, tenant, start_worker, synth_files) -> dict:  # type:
     for flight_id in ids["flights"]:
         flight = wait_for_flight(client, tenant, flight_id, timeout=PROCESS_TIMEOUT_S)
         assert flight["status"] == "processed", (flight["error"], worker.output()[-3000:])
+    deadline = time.monotonic() + PROCESS_TIMEOUT_S
+    for position in MAIN_GEAR:  # the band jobs follow on their own queue
+        while True:
+            fatigue = client.get(f"/v1/components/{ids[position]}/fatigue", headers=tenant.headers).json()["fatigue"]
+            if fatigue["band"] is not None and fatigue["band"]["coverage"] == 1.0:
+                break
+            assert time.monotonic() < deadline, worker.output()[-3000:]
+            time.sleep(0.2)
     return ids
 
 
@@ -121,6 +132,7 @@ def test_fleet_gear_and_flight_pages_show_the_processed_data(client, tenant, pro
                 assert shown == fatigue["remaining_flight_cycles"]
                 assert row.locator("td[data-key=coverage]").inner_text() == str(len(processed_fleet["flights"]))
                 assert row.locator("td").nth(8).inner_text() == str(gear["hard_landings"])
+                assert "P5–P95" in row.locator("td[data-key=fi]").inner_text()  # the band beside the FI
             else:
                 assert row.get_attribute("data-status") == "none" and "(not fitted)" in row.inner_text()
         screenshot(page, "fleet")
@@ -152,6 +164,9 @@ def test_fleet_gear_and_flight_pages_show_the_processed_data(client, tenant, pro
         assert coverage["cycles_before_monitoring"] == 5000
         assert coverage["fatigue_index_with_imputed"] > served["fatigue"]["fatigue_index"]
         assert page.locator("#card-fi-imputed").count() == 1
+        band = served["fatigue"]["band"]
+        assert f"{band['landings_covered']} / {band['landings_counted']} landings" in page.inner_text("body")
+        assert page.locator("#card-fi-band").count() == 1
         assert "5,000 before monitoring" in page.inner_text("body[data-view=gear]")
         screenshot(page, "gear")
 
@@ -161,6 +176,7 @@ def test_fleet_gear_and_flight_pages_show_the_processed_data(client, tenant, pro
         assert [p["title"] for p in plots] == [f"{g}: observed axle loads" for g in MAIN_GEAR]
         assert all(p["ink"] > 500 and p["series"] >= 4 for p in plots), plots  # x plus Fx, Fy, Fz
         assert "missing_optional_channels" in page.inner_text("#quality")
+        assert page.locator("td .band").count() >= 2 * 4  # per gear: Fx, Fy, Fz peak and damage bands
         screenshot(page, "flight")
     assert page.errors == []
 

@@ -199,7 +199,7 @@ async function fleetView(view) {
         el("td", {}, g.position),
         el("td", {}, g.part_number ?? "–"),
         el("td", {}, g.serial_number ?? "(not fitted)"),
-        el("td", { class: "num", dataset: { key: "fi", value: g.fatigue?.fatigue_index ?? "" } }, fmt(g.fatigue?.fatigue_index)),
+        el("td", { class: "num", dataset: { key: "fi", value: g.fatigue?.fatigue_index ?? "" } }, fmt(g.fatigue?.fatigue_index), bandSpan(g.fatigue?.band?.fatigue_index)),
         el("td", { class: "num", dataset: { key: "rfc", value: g.fatigue?.remaining_flight_cycles ?? "" } }, fmtInt(g.fatigue?.remaining_flight_cycles)),
         el("td", { class: "num", dataset: { key: "clr", value: g.fatigue?.certified_life_remaining ?? "" } }, fmtInt(g.fatigue?.certified_life_remaining)),
         el("td", { class: "num", dataset: { key: "coverage" } }, fmtInt(g.fatigue?.coverage?.landings_observed)),
@@ -222,6 +222,25 @@ async function fleetView(view) {
 
 function card(label, value, id) {
   return el("div", { class: "card", id }, el("div", { class: "label" }, label), el("div", { class: "value" }, value));
+}
+
+/** " P5–P95 a–b" of a band (null: nothing), in a muted span. */
+function bandSpan(band, format = fmt) {
+  if (!band || band.p5 === null || band.p95 === null) return null;
+  return el("span", { class: "band", title: "Monte Carlo P5–P95 over parameter uncertainty" }, ` P5–P95 ${format(band.p5)}–${format(band.p95)}`);
+}
+
+/** Cards of a component's Monte Carlo band. */
+function bandCards(b) {
+  return [
+    card("FI P5–P95", `${fmt(b.fatigue_index.p5)}–${fmt(b.fatigue_index.p95)}`, "card-fi-band"),
+    card("Remaining FC P5–P95", `${fmtInt(b.remaining_flight_cycles.p5)}–${fmtInt(b.remaining_flight_cycles.p95)}`),
+    card("Band coverage", `${fmtInt(b.landings_covered)} / ${fmtInt(b.landings_counted)} landings`),
+  ];
+}
+
+function bandNote(b) {
+  return `Band over ${fmtInt(b.samples)} parameter samples (${b.band_version}), a ${fmt(100 * b.nominal_coverage, 3)} % prediction band; D_LG P50 ${fmt(b.d_lg.p50)}.`;
 }
 
 /** True when some of the component's cycles have no flight data and were charged an imputed damage. */
@@ -268,9 +287,11 @@ async function gearView(view, componentId) {
       card("Governing plane", f.governing_plane_deg === null || f.governing_plane_deg === undefined ? "–" : `${fmt(f.governing_plane_deg, 1)}°`),
       card("Damage rate d", fmt(f.damage_rate)),
       ...(imputed(f) ? wholeLifeCards(f.coverage) : []),
+      ...(f.band ? bandCards(f.band) : []),
     ),
     f.remaining_reason ? el("p", { class: "muted" }, f.remaining_reason) : null,
     imputed(f) ? el("p", { class: "muted" }, wholeLifeNote(f.coverage)) : null,
+    f.band ? el("p", { class: "muted", id: "band-note" }, bandNote(f.band)) : null,
     plots,
     ].filter(Boolean),
   );
@@ -405,13 +426,6 @@ async function flightView(view, flightId) {
     for (const gear of loads.gears) {
       const series = ["Fx", "Fy", "Fz"].map((k) => ({ label: `${k} (kN)`, stroke: COLORS[k], width: 1.5 }));
       const data = [gear.time_s, ...["Fx", "Fy", "Fz"].map((k) => gear[k].map((v) => v / 1000))];
-      if (gear.band) {
-        for (const k of ["Fx", "Fy", "Fz"]) {
-          if (!gear.band[k]) continue;
-          series.push({ label: `${k} band`, stroke: COLORS[k], dash: [2, 3], width: 1 }, { label: "", stroke: COLORS[k], dash: [2, 3], width: 1 });
-          data.push(gear.band[k].lower.map((v) => v / 1000), gear.band[k].upper.map((v) => v / 1000));
-        }
-      }
       linePlot(landingPlots, `${gear.position}: observed axle loads`, data, series, { x: "time, s", y: "kN" });
     }
     const peaks = el(
@@ -427,8 +441,15 @@ async function flightView(view, flightId) {
             {},
             el("td", {}, g.position),
             el("td", {}, g.component_id ? el("a", { href: `#/gear/${g.component_id}` }, `#${g.component_id}`) : "–"),
-            ...["Fx", "Fy", "Fz"].map((k) => el("td", { class: "num" }, g.peaks?.[k] ? `${fmt(g.peaks[k].value / 1000)} kN` : "–")),
-            el("td", { class: "num" }, fmt(g.damage_increment)),
+            ...["Fx", "Fy", "Fz"].map((k) =>
+              el(
+                "td",
+                { class: "num" },
+                g.peaks?.[k] ? `${fmt(g.peaks[k].value / 1000)} kN` : "–",
+                bandSpan(g.band?.peaks?.[k], (v) => `${fmt(v / 1000)} kN`),
+              ),
+            ),
+            el("td", { class: "num" }, fmt(g.damage_increment), bandSpan(g.band?.damage_increment)),
             el("td", { class: "num" }, fmt(g.fatigue_index_after)),
           ),
         ),

@@ -17,6 +17,8 @@ from models.observer import ObserverError, ObserverOptions, load_aircraft_defini
 from models.observer.channels import read_channels
 from models.observer.uncertainty import (
     ParameterSample,
+    band_coverage,
+    damage_ratio_band,
     load_uncertainty_specification,
     observe_uncertainty,
     prediction_band,
@@ -89,6 +91,26 @@ def test_prediction_band_holds_a_further_draw_nine_times_in_ten():
     band = prediction_band(range(1, 40))
     assert (band.p5, band.p50, band.p95) == (2.0, 20.0, 38.0)
     assert np.isnan(prediction_band([]).p50)
+
+
+def test_band_coverage_is_the_order_statistics_probability():
+    assert [band_coverage(n) for n in (0, 1, 9, 19, 39)] == pytest.approx([0.0, 0.0, 0.8, 0.9, 0.9])
+    rng = np.random.default_rng(12)  # and it is what a band of 9 holds of a 10th draw
+    held = [prediction_band(row[:9]).holds(row[9]) for row in rng.normal(size=(4000, 10))]
+    assert np.mean(held) == pytest.approx(band_coverage(9), abs=0.02)
+
+
+def test_damage_ratio_band_is_the_order_statistic_of_per_sample_sums():
+    nominal = np.array([1.0, 3.0])
+    samples = np.array([[0.5, 1.5, 1.0, np.nan], [4.0, 2.0, 3.0, 3.0]])  # the NaN sample is left out
+    band, ratios = damage_ratio_band(nominal, samples)
+    np.testing.assert_allclose(ratios, [4.5 / 4, 3.5 / 4, 4.0 / 4])
+    assert (band.p5, band.p50, band.p95) == pytest.approx((3.5 / 4, 1.0, 4.5 / 4))
+    # per-landing quantiles summed would give 1.5 + 4.0 for the upper bound, wider than any sample reached
+    assert band.p95 < (1.5 + 4.0) / 4
+    assert np.isnan(damage_ratio_band(np.zeros(0), np.zeros((0, 3)))[0].p50)
+    with pytest.raises(ValueError, match="shape"):
+        damage_ratio_band(nominal, samples[0])
 
 
 def test_channel_biases_are_removed_in_si(spec):

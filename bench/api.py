@@ -189,6 +189,7 @@ def seed_flights(operator_id: int, fleet: dict[str, Any], first: int, last: int)
     from app.db import get_sessionmaker
     from app.fatigue.service import refresh_read_summaries
     from app.fatigue.tables import ComponentFatigueState, DamageContribution, FatigueResult
+    from app.fleet.service import component_stints
     from app.flights.tables import Flight, FlightFile
     from app.processing.engine import current_versions
     from app.processing.fatigue import refresh_life_counters
@@ -340,11 +341,11 @@ def seed_flights(operator_id: int, fleet: dict[str, Any], first: int, last: int)
             session.add(result)
             session.flush()
             state = states.get(component_id) or ComponentFatigueState(
-                component_id=component_id, model_version=versions.model_version, rainflow_state={}, damage=[]
+                component_id=component_id, model_version=versions.model_version, streaming_state=b""
             )
             state.flights_counted, state.result_id = n, result.id
             session.add(state)
-            refresh_life_counters(session, state, result)
+            refresh_life_counters(session, state, result, component_stints(session, component_id))
         session.flush()
         refresh_read_summaries(session, component_ids, versions.model_version)
         session.commit()

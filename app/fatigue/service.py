@@ -46,8 +46,8 @@ SortKey = Literal[
 GearStatus = Literal["ok", "coming_due", "exceeded", "no_data"]
 
 
-#: the state row's streaming residue and damage arrays (large JSON) are never needed to answer a read
-WITHOUT_STREAMING_STATE = (defer(ComponentFatigueState.rainflow_state), defer(ComponentFatigueState.damage))
+#: the state row's streaming state (residues and damage, ~180 kB) is never needed to answer a read
+WITHOUT_STREAMING_STATE = (defer(ComponentFatigueState.streaming_state),)
 
 
 def model_version() -> str:

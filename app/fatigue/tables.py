@@ -20,9 +20,9 @@ from app.db import Base, UTCDateTime, utcnow
 class ComponentFatigueState(Base):
     """Where a component's accumulation stands under one model version (one row per pair).
 
-    ``rainflow_state`` is the streaming rainflow residue (:meth:`RainflowState.to_json`) after
-    the last counted landing, ``damage`` the closed-cycle Miner damage per hot spot and plane;
-    ``result_id`` the current assessment. The life counters are refreshed at every sync (a
+    ``streaming_state`` is the streaming rainflow residue and the closed-cycle Miner damage per hot
+    spot and plane after the last counted landing (:func:`models.fatigue.pack_streaming_state`, as the
+    checkpoints); ``result_id`` the current assessment. The life counters are refreshed at every sync (a
     log-card reading changes them without changing the damage): ``cycles_since_new`` (log card
     plus landings processed since its latest reading), ``certified_life_remaining`` (life limit
     minus CSN), ``remaining_cycles`` the lesser of it and the fatigue remaining flight cycles,
@@ -42,8 +42,7 @@ class ComponentFatigueState(Base):
     id: Mapped[int] = mapped_column(primary_key=True)
     component_id: Mapped[int] = mapped_column(ForeignKey("components.id", ondelete="CASCADE"))
     model_version: Mapped[str] = mapped_column(String(128))
-    rainflow_state: Mapped[dict[str, Any]] = mapped_column(JSON)
-    damage: Mapped[list[list[float]]] = mapped_column(JSON)
+    streaming_state: Mapped[bytes] = mapped_column(LargeBinary)
     flights_counted: Mapped[int] = mapped_column(default=0)
     last_touchdown_at: Mapped[datetime | None] = mapped_column(UTCDateTime)
     result_id: Mapped[int | None] = mapped_column(ForeignKey("fatigue_results.id", ondelete="SET NULL"))
@@ -62,8 +61,9 @@ class DamageContribution(Base):
 
     ``damage_increment`` is the rise of D_LG (closed cycles + residue) this landing caused,
     ``d_lg``/``fatigue_index`` the assessment after it (the FI history). ``checkpoint`` (every
-    few landings) holds the streaming state after this landing, so a late landing is merged in
-    by replaying from the checkpoint before it instead of from the first flight.
+    few landings and on the latest few) holds the streaming state after this landing, in the state row's
+    form, so a late landing is merged in by replaying from the checkpoint before it instead of from the
+    first flight.
     """
 
     __tablename__ = "damage_contributions"

@@ -379,6 +379,21 @@ def latest_cycle_reading(session: Session, aircraft_id: int) -> tuple[datetime, 
     return (row.performed_at, row.aircraft_cycles) if row is not None else None
 
 
+def fitted_install(stints: Sequence[log_card.Stint[LogCardEntry]]) -> LogCardEntry | None:
+    """The install entry of the stint still open (the component is fitted now), if any."""
+    return stints[-1].install if stints and stints[-1].removal is None else None
+
+
+def component_cycles(
+    session: Session, component: Component, stints: Sequence[log_card.Stint[LogCardEntry]]
+) -> log_card.CycleCount:
+    """A component's cycles since new from its stints (:func:`component_stints`) and, while it is fitted, the
+    aircraft's latest cycle reading."""
+    fitted = fitted_install(stints)
+    reading = latest_cycle_reading(session, fitted.aircraft_id) if fitted is not None else None
+    return log_card.cycles_since_new(component.cycles_since_new_at_induction, stints, reading)
+
+
 def get_log_card(session: Session, operator_id: int, component_id: int) -> LogCardRead:
     """A component's full history, where it is fitted now and its cycles since new."""
     component = get_component(session, operator_id, component_id)
@@ -389,9 +404,8 @@ def get_log_card(session: Session, operator_id: int, component_id: int) -> LogCa
     ).all()
     history = with_successors(session, [LogCardEntryRead.model_validate(e) for e in entries])
     stints = log_card.component_stints(e for e, h in zip(entries, history) if h.superseded_by_id is None)
-    fitted = stints[-1].install if stints and stints[-1].removal is None else None
-    reading = latest_cycle_reading(session, fitted.aircraft_id) if fitted is not None else None
-    count = log_card.cycles_since_new(component.cycles_since_new_at_induction, stints, reading)
+    fitted = fitted_install(stints)
+    count = component_cycles(session, component, stints)
     installation = (
         None
         if fitted is None

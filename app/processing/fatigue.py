@@ -16,7 +16,7 @@ in-order result.
 
 from __future__ import annotations
 
-import io
+from collections.abc import Sequence
 from dataclasses import dataclass
 from datetime import datetime, timedelta
 from pathlib import Path
@@ -27,17 +27,19 @@ from sqlalchemy import delete, func, select, update
 from sqlalchemy.orm import Session
 
 from app.fatigue.tables import ComponentFatigueState, DamageContribution, FatigueResult
-from app.fleet.service import component_stints, get_log_card
-from app.fleet.tables import Component
+from app.fleet.log_card import Stint
+from app.fleet.service import component_cycles, component_stints
+from app.fleet.tables import Component, LogCardEntry
 from app.flights.tables import Flight, FlightFile
 from app.processing.engine import Versions, fatigue_model, read_loads
 from app.processing.tables import FlightObservation, ObservedGearLoads, ObservedLanding
 from models.fatigue import (
-    RainflowState,
     damage_rate,
     landing_load_history,
+    pack_streaming_state,
     remaining_flight_cycles,
     static_axle_load,
+    unpack_streaming_state,
 )
 
 #: a contribution every this many landings keeps the streaming state, to replay a late landing from
@@ -82,12 +84,15 @@ def lock_components(session: Session, component_ids: list[int]) -> None:
         session.execute(update(Component).where(Component.id == component_id).values(id=Component.id))
 
 
-def attributed_landings(session: Session, component_id: int, versions: Versions) -> list[AttributedLanding]:
-    """The component's landings in touchdown order: per log-card stint, the observed landings of that
-    aircraft in [installation, removal) with loads at its gear position (current observer version), a
-    landing recorded in several files counted once (:data:`SAME_LANDING_WINDOW`), whatever their arrival order."""
+def attributed_landings(
+    session: Session, stints: Sequence[Stint[LogCardEntry]], versions: Versions
+) -> list[AttributedLanding]:
+    """A component's landings in touchdown order: per log-card stint (:func:`component_stints`), the observed
+    landings of that aircraft in [installation, removal) with loads at its gear position (current observer
+    version), a landing recorded in several files counted once (:data:`SAME_LANDING_WINDOW`), whatever their
+    arrival order."""
     landings: list[AttributedLanding] = []
-    for stint in component_stints(session, component_id):
+    for stint in stints:
         install = stint.install
         position = install.position
         stmt = (
@@ -127,20 +132,6 @@ def attributed_landings(session: Session, component_id: int, versions: Versions)
     return sorted(landings, key=lambda a: (a.touchdown_at, a.landing_id))
 
 
-def encode_checkpoint(state: RainflowState, closed_damage: np.ndarray) -> bytes:
-    """Streaming state and closed-cycle damage as ``.npz`` bytes (lossless; not compressed: the residues'
-    floats shrink by a fifth for 40 times the time)."""
-    buffer = io.BytesIO()
-    np.savez(buffer, residue_values=state.residue_values, offsets=state.offsets, closed=closed_damage)
-    return buffer.getvalue()
-
-
-def decode_checkpoint(blob: bytes) -> tuple[RainflowState, np.ndarray]:
-    """Inverse of :func:`encode_checkpoint`."""
-    with np.load(io.BytesIO(blob), allow_pickle=False) as data:
-        return RainflowState(data["residue_values"], data["offsets"]), data["closed"].copy()
-
-
 def sync_component(
     session: Session,
     component_id: int,
@@ -155,7 +146,8 @@ def sync_component(
     every ``checkpoint_every``-th landing and the ``recent_checkpoints`` latest keep a checkpoint."""
     lock_components(session, [component_id])
     model_version = versions.model_version
-    desired = attributed_landings(session, component_id, versions)
+    stints = component_stints(session, component_id)
+    desired = attributed_landings(session, stints, versions)
     contribution = DamageContribution
     existing = session.execute(
         select(
@@ -181,13 +173,13 @@ def sync_component(
         common += 1
     if common == len(existing) == len(desired) and state_row is not None:
         result = session.get_one(FatigueResult, state_row.result_id)
-        refresh_life_counters(session, state_row, result)
+        refresh_life_counters(session, state_row, result, stints)
         return SyncOutcome(component_id, common, 0, common, result.fatigue_index)
 
     model = fatigue_model()
     if state_row is not None and common == len(existing):  # landings appended: continue from the stored state
         start = common
-        state, closed = RainflowState.from_json(state_row.rainflow_state), np.asarray(state_row.damage)
+        state, closed = unpack_streaming_state(state_row.streaming_state)
     else:  # from the last checkpoint before the first change
         start = next((i + 1 for i in range(common - 1, -1, -1) if existing[i].has_checkpoint), 0)
         state, closed = model.new_state(), np.zeros(model.shape)
@@ -201,14 +193,15 @@ def sync_component(
             )
             if blob is None:
                 raise RuntimeError(f"checkpoint {start - 1} of component {component_id} vanished")
-            state, closed = decode_checkpoint(blob)
-    session.execute(
-        delete(contribution).where(
-            contribution.component_id == component_id,
-            contribution.model_version == model_version,
-            contribution.sequence >= start,
+            state, closed = unpack_streaming_state(blob)
+    if start < len(existing):
+        session.execute(
+            delete(contribution).where(
+                contribution.component_id == component_id,
+                contribution.model_version == model_version,
+                contribution.sequence >= start,
+            )
         )
-    )
     n = len(desired)
     recent_from = n - recent_checkpoints
     # checkpoints kept as recent that are no longer among the latest (periodic ones stay)
@@ -225,11 +218,14 @@ def sync_component(
     )
     increments = [row.damage_increment for row in existing[:start]]
     previous = existing[start - 1].d_lg if start else 0.0
+    packed: bytes | None = None  # the state after the last landing replayed, when it keeps a checkpoint
     for sequence, landing in enumerate(desired[start:], start):
         loads = read_loads(storage_dir, landing.loads_path)
         history = landing_load_history(loads, static_axle_load(landing.position, landing.gross_weight))
         step = model.flight(state, history)
         state, closed = step.state, closed + step.damage
+        keep = (sequence + 1) % checkpoint_every == 0 or sequence >= recent_from
+        packed = pack_streaming_state(state, closed) if keep else None
         assessment = model.assess(closed, state, flight_cycles=sequence + 1, scatter_factor=scatter_factor)
         increments.append(assessment.gear_damage - previous)
         previous = assessment.gear_damage
@@ -247,11 +243,7 @@ def sync_component(
                 damage_increment=increments[-1],
                 d_lg=assessment.gear_damage,
                 fatigue_index=assessment.remaining.fatigue_index,
-                checkpoint=(
-                    encode_checkpoint(state, closed)
-                    if (sequence + 1) % checkpoint_every == 0 or sequence >= recent_from
-                    else None
-                ),
+                checkpoint=packed,
             )
         )
     rate = damage_rate(np.maximum(increments, 0.0), window) if n else 1.0
@@ -280,29 +272,33 @@ def sync_component(
     if state_row is None:
         state_row = ComponentFatigueState(component_id=component_id, model_version=model_version)
         session.add(state_row)
-    state_row.rainflow_state = state.to_json()
-    state_row.damage = closed.tolist()
+    state_row.streaming_state = packed if packed is not None else pack_streaming_state(state, closed)
     state_row.flights_counted = n
     state_row.last_touchdown_at = desired[-1].touchdown_at if desired else None
     state_row.result_id = result.id
-    refresh_life_counters(session, state_row, result)
+    refresh_life_counters(session, state_row, result, stints)
     return SyncOutcome(component_id, start, n - start, n, result.fatigue_index)
 
 
-def refresh_life_counters(session: Session, state_row: ComponentFatigueState, result: FatigueResult) -> None:
+def refresh_life_counters(
+    session: Session, state_row: ComponentFatigueState, result: FatigueResult, stints: Sequence[Stint[LogCardEntry]]
+) -> None:
     """Cycles since new (log card + landings counted after its latest reading), certified life
     remaining, and which of it and the fatigue remaining flight cycles governs; the cycles the log card
-    counts since induction and, of those, the landings no counted file covers (read summaries)."""
+    counts since induction and, of those, the landings no counted file covers (read summaries).
+    ``stints``: the component's (:func:`app.fleet.service.component_stints`)."""
     component = session.get_one(Component, state_row.component_id)
-    card = get_log_card(session, component.operator_id, component.id)
-    counted = select(func.count()).where(
-        DamageContribution.component_id == component.id, DamageContribution.model_version == state_row.model_version
+    card = component_cycles(session, component, stints)
+    mine = (
+        DamageContribution.component_id == component.id,
+        DamageContribution.model_version == state_row.model_version,
     )
-    if card.cycles_as_of is None:
-        after_reading = up_to_reading = session.scalar(counted) or 0
+    if card.as_of is None:
+        after_reading = up_to_reading = session.scalar(select(func.count()).where(*mine)) or 0
     else:
-        after_reading = session.scalar(counted.where(DamageContribution.touchdown_at > card.cycles_as_of)) or 0
-        up_to_reading = session.scalar(counted.where(DamageContribution.touchdown_at <= card.cycles_as_of)) or 0
+        after = func.count().filter(DamageContribution.touchdown_at > card.as_of)
+        counted, after_reading = session.execute(select(func.count(), after).where(*mine)).one()
+        up_to_reading = counted - after_reading
     state_row.log_card_cycles = card.cycles_since_new - component.cycles_since_new_at_induction
     state_row.landings_without_data = max(0, state_row.log_card_cycles - up_to_reading)
     csn = card.cycles_since_new + after_reading

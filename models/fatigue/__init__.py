@@ -37,6 +37,8 @@ Streaming a component flight by flight (what the worker does)::
         state, damage = step.state, damage + step.damage
     saved = state.to_json()                             # plain JSON, versioned, lossless
     state = RainflowState.from_json(saved)
+    blob = pack_streaming_state(state, damage)          # compact bytes, versioned, lossless (what is stored)
+    state, damage = unpack_streaming_state(blob)
     result = model.assess(damage, state, flight_cycles=len(flights))
     result.gear_damage, result.governing_hot_spot, result.governing_plane_deg
     result.remaining.fatigue_index, result.remaining.remaining_flight_cycles
@@ -57,7 +59,14 @@ representative hot spots of a narrow-body main gear in :data:`NARROW_BODY_MAIN_G
 (see :mod:`models.fatigue.beam_model`).
 """
 
-from models.fatigue.chain import SN_BASES, FatigueModel, FlightDamage, GearAssessment
+from models.fatigue.chain import (
+    SN_BASES,
+    FatigueModel,
+    FlightDamage,
+    GearAssessment,
+    pack_streaming_state,
+    unpack_streaming_state,
+)
 from models.fatigue.design import SURFACE_FINISHES, DesignFactors, SurfaceFinish, design_sn_curve
 from models.fatigue.history import landing_load_history, static_axle_load
 from models.fatigue.hotspots import NARROW_BODY_MAIN_GEAR, HotSpotSet
@@ -120,6 +129,7 @@ __all__ = [
     "landing_load_history",
     "load_case_stress",
     "miner_damage",
+    "pack_streaming_state",
     "plane_angles",
     "plane_stress",
     "remaining_flight_cycles",
@@ -128,4 +138,5 @@ __all__ = [
     "static_axle_load",
     "superpose",
     "turning_points",
+    "unpack_streaming_state",
 ]

@@ -12,6 +12,7 @@ curve of the material instead (for comparison only: it overstates life, up to 1e
 
 from __future__ import annotations
 
+import struct
 import threading
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
@@ -47,6 +48,10 @@ from models.fatigue.stress import (
 SN_BASES = ("design", "specimen")
 #: cycles whose damage is computed together (temporaries of 256 KB)
 DAMAGE_CHUNK = 32768
+#: binary form of a streaming state (:func:`pack_streaming_state`): magic and layout version
+STREAMING_STATE_MAGIC, STREAMING_STATE_LAYOUT = b"GLSS", 1
+#: header: magic, layout, channels, residue values, hot spots, planes (little-endian)
+_STREAMING_STATE_HEADER = struct.Struct("<4sIQQII")
 
 
 @dataclass(frozen=True)
@@ -283,3 +288,43 @@ class FatigueModel:
             governing_plane_deg=float(self.plane_angles_deg[worst[1]]),
             remaining=remaining_flight_cycles(gear_damage, flight_cycles, scatter_factor, damage_rate),
         )
+
+
+def pack_streaming_state(state: RainflowState, closed_damage: np.ndarray) -> bytes:
+    """A component's streaming state (rainflow residues and closed-cycle damage per hot spot and plane) as
+    bytes, lossless: :data:`_STREAMING_STATE_HEADER`, then the channel offsets (int64, ``n_channels + 1``),
+    the residues end to end (float64, Pa) and the damage row-major (float64), all little-endian."""
+    damage = np.asarray(closed_damage, dtype=np.float64)
+    if damage.ndim != 2:
+        raise ValueError(f"closed damage must be (n_hot_spots, n_planes), got shape {damage.shape}")
+    header = _STREAMING_STATE_HEADER.pack(
+        STREAMING_STATE_MAGIC,
+        STREAMING_STATE_LAYOUT,
+        state.n_channels,
+        state.residue_values.size,
+        *damage.shape,
+    )
+    return b"".join(
+        (
+            header,
+            state.offsets.astype("<i8", copy=False).tobytes(),
+            state.residue_values.astype("<f8", copy=False).tobytes(),
+            damage.astype("<f8", copy=False).tobytes(),
+        )
+    )
+
+
+def unpack_streaming_state(blob: bytes) -> tuple[RainflowState, np.ndarray]:
+    """Inverse of :func:`pack_streaming_state`: the rainflow state and a writable copy of the closed damage."""
+    size = _STREAMING_STATE_HEADER.size
+    if len(blob) < size:
+        raise ValueError("not a streaming state: too short")
+    magic, layout, channels, values, hot_spots, planes = _STREAMING_STATE_HEADER.unpack_from(blob)
+    if magic != STREAMING_STATE_MAGIC or layout != STREAMING_STATE_LAYOUT:
+        raise ValueError(f"not a streaming state of layout {STREAMING_STATE_LAYOUT}: {magic!r} layout {layout}")
+    if len(blob) != size + 8 * (channels + 1 + values + hot_spots * planes):
+        raise ValueError("streaming state of the wrong length for its header")
+    offsets = np.frombuffer(blob, "<i8", channels + 1, size)
+    residues = np.frombuffer(blob, "<f8", values, size + 8 * (channels + 1))
+    damage = np.frombuffer(blob, "<f8", hot_spots * planes, size + 8 * (channels + 1 + values))
+    return RainflowState(residues, offsets), damage.reshape(hot_spots, planes).astype(np.float64)

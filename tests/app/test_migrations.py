@@ -157,3 +157,71 @@ def test_upgrade_backfills_the_read_summaries_of_existing_states(db_session, ope
     with get_sessionmaker()() as session:
         rate = session.scalars(select(ImputedDamageRate)).one()
         assert rate.landings == 3 and rate.damage_per_landing is not None and rate.damage_per_landing > 0
+
+
+def test_streaming_state_upgrade_converts_json_and_npz_rows_exactly(db_session, operator_factory, settings):
+    """A database at 0011 (state as JSON, checkpoints as ``.npz``) upgraded to 0012 holds the same residues and
+    damage bit for bit in the packed form, carries on counting as in order, and downgrades back to 0011's forms."""
+    import io
+    import json
+    from datetime import timedelta
+
+    import numpy as np
+    from alembic import command
+    from sqlalchemy import select, text
+
+    from app.db import alembic_config, get_sessionmaker, upgrade_database
+    from app.fatigue.tables import ComponentFatigueState, DamageContribution
+    from models.fatigue import unpack_streaming_state
+    from tests.app.test_processing_fatigue import T0, Fleet, assert_state, offline
+
+    fleet = Fleet(db_session, operator_factory().id, settings.resolved_storage_dir)
+    gear = fleet.component("S1")
+    fleet.entry(gear, "install", T0 - timedelta(days=1), 0)
+    landings = [fleet.landing(i) for i in range(5)]
+    fleet.sync(gear, recent_checkpoints=2)
+    loads = [fleet.loads[landing.id] for landing in landings]
+    db_session.close()
+
+    command.downgrade(alembic_config(settings.database_url), "0011")
+    with get_sessionmaker()() as session:  # 0011's forms, read with the stdlib and numpy only
+        document, damage = session.execute(text("SELECT rainflow_state, damage FROM component_fatigue_states")).one()
+        document = json.loads(document) if isinstance(document, str) else document
+        damage = json.loads(damage) if isinstance(damage, str) else damage
+        truth_state, truth_closed, _ = offline(loads)
+        assert document == truth_state.to_json()
+        np.testing.assert_allclose(damage, truth_closed, rtol=1e-12, atol=0)
+        blobs = session.execute(
+            text("SELECT sequence, checkpoint FROM damage_contributions WHERE checkpoint IS NOT NULL ORDER BY sequence")
+        ).all()
+        assert [sequence for sequence, _ in blobs] == [3, 4]  # the periodic (every 4th) and the 2 latest
+        for sequence, blob in blobs:
+            with np.load(io.BytesIO(blob), allow_pickle=False) as npz:
+                prefix_state, _, _ = offline(loads[: sequence + 1])
+                np.testing.assert_array_equal(npz["residue_values"], prefix_state.residue_values)
+                np.testing.assert_array_equal(npz["offsets"], prefix_state.offsets)
+    upgrade_database(settings.database_url)
+
+    with get_sessionmaker()() as session:
+        state = session.scalars(select(ComponentFatigueState)).one()
+        assert_state(state, truth_state, truth_closed)
+        for sequence, blob in session.execute(
+            select(DamageContribution.sequence, DamageContribution.checkpoint).where(
+                DamageContribution.checkpoint.is_not(None)
+            )
+        ):
+            prefix_state, prefix_closed, _ = offline(loads[: sequence + 1])
+            checkpoint_state, checkpoint_closed = unpack_streaming_state(blob)
+            np.testing.assert_array_equal(checkpoint_state.residue_values, prefix_state.residue_values)
+            np.testing.assert_allclose(checkpoint_closed, prefix_closed, rtol=1e-12, atol=0)
+    # the converted state and checkpoints carry on: a landing in order, then one late by a place
+    with get_sessionmaker()() as session:
+        fleet.session = session
+        gear = session.get_one(type(gear), gear.id)
+        landings.append(fleet.landing(7))
+        assert fleet.sync(gear, recent_checkpoints=2).replayed == 1  # from the converted state
+        landings.append(fleet.landing(5))
+        assert fleet.sync(gear, recent_checkpoints=2).replayed == 2  # 5 and 7, from the converted checkpoint 4
+        in_order = [*loads, fleet.loads[landings[-1].id], fleet.loads[landings[-2].id]]
+        truth_state, truth_closed, _ = offline(in_order)
+        assert_state(session.scalars(select(ComponentFatigueState)).one(), truth_state, truth_closed)

@@ -20,9 +20,9 @@ from app.fatigue.tables import ComponentFatigueState, DamageContribution, Fatigu
 from app.fleet.tables import Aircraft, Component, GearPosition, LogCardEntry
 from app.flights.tables import Flight, FlightFile
 from app.processing.engine import current_versions, fatigue_model, save_loads
-from app.processing.fatigue import decode_checkpoint, sync_component
+from app.processing.fatigue import sync_component
 from app.processing.tables import FlightObservation, ObservedGearLoads, ObservedLanding
-from models.fatigue import landing_load_history, static_axle_load
+from models.fatigue import landing_load_history, static_axle_load, unpack_streaming_state
 
 T0 = datetime(2026, 1, 1, 6, 0, tzinfo=UTC)
 GROSS_WEIGHT = 60_000.0
@@ -186,6 +186,14 @@ def stored(session, component: Component):  # type: ignore[no-untyped-def]
     return state, session.get(FatigueResult, state.result_id)
 
 
+def assert_state(row: ComponentFatigueState, state_truth, closed_truth) -> None:  # type: ignore[no-untyped-def]
+    """The stored streaming state is the offline one: residues exactly, closed damage to rounding."""
+    state, closed = unpack_streaming_state(row.streaming_state)
+    np.testing.assert_array_equal(state.offsets, state_truth.offsets)
+    np.testing.assert_array_equal(state.residue_values, state_truth.residue_values)
+    np.testing.assert_allclose(closed, closed_truth, rtol=1e-12, atol=0)
+
+
 @pytest.fixture
 def fleet(db_session, operator_factory, settings) -> Fleet:  # type: ignore[no-untyped-def]
     return Fleet(db_session, operator_factory().id, settings.resolved_storage_dir)
@@ -211,8 +219,7 @@ def test_in_order_equals_offline_and_resync_changes_nothing(fleet: Fleet, db_ses
     assert result.governing_hot_spot == truth.governing_hot_spot
     assert result.governing_plane_deg == truth.governing_plane_deg
     assert result.flight_cycles == N_LANDINGS
-    assert state.rainflow_state == state_truth.to_json()
-    np.testing.assert_allclose(state.damage, closed_truth, rtol=1e-12, atol=0)
+    assert_state(state, state_truth, closed_truth)
     again = fleet.sync(gear)
     assert (again.kept, again.replayed) == (N_LANDINGS, 0)
     assert db_session.scalar(select(func.count()).select_from(DamageContribution)) == N_LANDINGS
@@ -232,10 +239,10 @@ def test_flights_arriving_in_any_order_give_the_in_order_result(fleet: Fleet, db
     # from the checkpoint before its place, not from the first landing
     assert replayed[-1] == N_LANDINGS - (N_LANDINGS - 2) // CHECKPOINT_EVERY * CHECKPOINT_EVERY
     landings = db_session.scalars(select(ObservedLanding).order_by(ObservedLanding.touchdown_at)).all()
-    state_truth, _, truth = offline([fleet.loads[landing.id] for landing in landings])
+    state_truth, closed_truth, truth = offline([fleet.loads[landing.id] for landing in landings])
     state, result = stored(db_session, gear)
     assert result.d_lg == pytest.approx(truth.gear_damage, rel=1e-12)
-    assert state.rainflow_state == state_truth.to_json()
+    assert_state(state, state_truth, closed_truth)
     history = db_session.scalars(select(DamageContribution).order_by(DamageContribution.sequence)).all()
     assert [c.landing_id for c in history] == [landing.id for landing in landings]
 
@@ -255,10 +262,10 @@ def test_a_landing_a_few_places_late_replays_from_a_recent_checkpoint(fleet: Fle
     assert replayed[:-1] == [1] * (N_LANDINGS - 1)
     assert replayed[-1] == late_by  # itself and the landings after it, from the checkpoint just before it
     landings = db_session.scalars(select(ObservedLanding).order_by(ObservedLanding.touchdown_at)).all()
-    state_truth, _, truth = offline([fleet.loads[landing.id] for landing in landings])
+    state_truth, closed_truth, truth = offline([fleet.loads[landing.id] for landing in landings])
     state, result = stored(db_session, gear)
     assert result.d_lg == pytest.approx(truth.gear_damage, rel=1e-12)
-    assert state.rainflow_state == state_truth.to_json()
+    assert_state(state, state_truth, closed_truth)
     kept = db_session.scalars(
         select(DamageContribution.sequence)
         .where(DamageContribution.checkpoint.is_not(None))
@@ -267,7 +274,7 @@ def test_a_landing_a_few_places_late_replays_from_a_recent_checkpoint(fleet: Fle
     periodic = [s for s in range(N_LANDINGS) if (s + 1) % CHECKPOINT_EVERY == 0]
     assert kept == sorted({*periodic, *range(N_LANDINGS - recent, N_LANDINGS)})
     blob = db_session.scalar(select(DamageContribution.checkpoint).where(DamageContribution.sequence == late - 1))
-    checkpoint_state, _ = decode_checkpoint(blob)
+    checkpoint_state, _ = unpack_streaming_state(blob)
     prefix_state, _, _ = offline([fleet.loads[landing.id] for landing in landings[:late]])
     np.testing.assert_array_equal(checkpoint_state.residue_values, prefix_state.residue_values)
 

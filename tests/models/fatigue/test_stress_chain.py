@@ -15,9 +15,11 @@ from models.fatigue import (
     RainflowState,
     count_cycles,
     load_case_stress,
+    pack_streaming_state,
     plane_angles,
     plane_stress,
     superpose,
+    unpack_streaming_state,
 )
 from models.fatigue.beam_model import SECTIONS, narrow_body_main_gear
 from models.fatigue.design import DesignFactors
@@ -314,3 +316,27 @@ def plane_unit_stress_of(model: FatigueModel) -> np.ndarray:
     from models.fatigue.stress import plane_unit_stress
 
     return plane_unit_stress(model.hot_spots.unit_stress, plane_angles(model.plane_step_deg))
+
+
+def test_packed_streaming_state_round_trips_exactly_and_refuses_what_it_did_not_write():
+    spots = narrow_body_main_gear()
+    model = FatigueModel(spots)
+    rng = np.random.default_rng(3)
+    step = model.flight(model.new_state(), landing_loads(400, rng))
+    closed = step.damage + rng.random(model.shape) * 1e-300  # subnormal-scale bits must survive too
+    blob = pack_streaming_state(step.state, closed)
+    assert len(blob) < 0.6 * len(json.dumps(step.state.to_json()))  # what the JSON column held
+    state, damage = unpack_streaming_state(blob)
+    assert state.offsets.tobytes() == step.state.offsets.tobytes()
+    assert state.residue_values.tobytes() == step.state.residue_values.tobytes()
+    assert damage.tobytes() == closed.tobytes() and damage.flags.writeable
+    assert pack_streaming_state(state, damage) == blob
+    # the state carries on counting as if it had never been stored
+    later = landing_loads(300, rng)
+    np.testing.assert_array_equal(model.flight(state, later).damage, model.flight(step.state, later).damage)
+    empty, nothing = unpack_streaming_state(pack_streaming_state(model.new_state(), np.zeros(model.shape)))
+    assert empty.n_channels == model.shape[0] * model.shape[1] and empty.residue_values.size == 0
+    assert not nothing.any()
+    for bad in (blob[:-8], blob + b"\0" * 8, b"GLSX" + blob[4:], blob[:10], blob[:4] + b"\2" + blob[5:]):
+        with pytest.raises(ValueError):
+            unpack_streaming_state(bad)

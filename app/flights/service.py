@@ -36,6 +36,7 @@ from models.flight_data import (
     read_flight_header,
 )
 from models.flight_data.attributes import recorded_tail_numbers, same_registration
+from models.flight_data.hdf5 import STRUCTURE_CHECK_VERSION
 from models.flight_data.mapping import BUILTIN
 from models.flight_data.summary import FlightSummary, summarise_flight
 
@@ -156,6 +157,7 @@ def _requeue_failed(
     mapping = operator_mapping(session, flight.operator_id)
     session.commit()  # no database connection is held while the file is checked
     check_flight_file(staged, staging_dir(storage_dir), limits, registrations, mapping)
+    session.get_one(FlightFile, flight.flight_file_id).structure_check_version = STRUCTURE_CHECK_VERSION
     job = queue_flight_job(session, flight.id)
     session.commit()
     session.refresh(flight)
@@ -205,6 +207,7 @@ def register_upload(
             detected_format=file_format,
             storage_path=relative,
             uploaded_by_key_id=uploaded_by_key_id,
+            structure_check_version=STRUCTURE_CHECK_VERSION,
         )
         flight = Flight(operator_id=operator_id, aircraft_id=aircraft_id, status="received")
         job = ProcessingJob(kind=PROCESS_FLIGHT, status="queued")

@@ -13,7 +13,11 @@ from app.vocabulary import FlightStatus
 
 
 class FlightFile(Base):
-    """A raw uploaded file, content-addressed: one row per (operator, sha256)."""
+    """A raw uploaded file, content-addressed: one row per (operator, sha256).
+
+    ``structure_check_version``: the rules of the upload's structure check it passed
+    (:data:`models.flight_data.hdf5.STRUCTURE_CHECK_VERSION`), so the worker does not walk it again;
+    null for a file stored without that check (before migration 0013): the worker checks it."""
 
     __tablename__ = "flight_files"
     __table_args__ = (
@@ -31,6 +35,7 @@ class FlightFile(Base):
     storage_path: Mapped[str] = mapped_column(String(500))
     uploaded_by_key_id: Mapped[int | None] = mapped_column(ForeignKey("api_keys.id", ondelete="SET NULL"))
     received_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
+    structure_check_version: Mapped[int | None]
 
 
 class Flight(Base):

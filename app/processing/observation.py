@@ -131,8 +131,8 @@ def observer_channels() -> list[str]:
 
 @dataclass(frozen=True)
 class FlightInputs:
-    """What the process job loads: the stored file, the operator's parameter mapping, whose flight, and
-    whether an observation is cached."""
+    """What the process job loads: the stored file, the operator's parameter mapping, whose flight,
+    whether an observation is cached and whether the file passed the current upload structure check."""
 
     path: Path
     operator_id: int
@@ -141,6 +141,7 @@ class FlightInputs:
     mapping: ParameterMapping
     versions: Versions
     cached: bool
+    structure_checked: bool
 
 
 @dataclass(frozen=True)
@@ -152,9 +153,15 @@ class FlightOutcome:
 
 
 def process_file(inputs: FlightInputs) -> FlightOutcome:
-    """Decode the file once, summarise it and (unless cached) observe its landings, which need the
-    recording start to be placed in time."""
-    flight = read_flight_file(inputs.path, limits=inputs.limits, mapping=inputs.mapping, parameters=observer_channels())
+    """Decode the file once (not walked again when it passed the upload's structure check), summarise it
+    and (unless cached) observe its landings, which need the recording start to be placed in time."""
+    flight = read_flight_file(
+        inputs.path,
+        limits=inputs.limits,
+        mapping=inputs.mapping,
+        parameters=observer_channels(),
+        structure_checked=inputs.structure_checked,
+    )
     summary = summarise_flight(flight.header())
     if inputs.cached:
         return FlightOutcome(summary, None)

@@ -60,6 +60,7 @@ from app.uncertainty.service import (
     landing_bands,
     refresh_component_bands,
 )
+from models.flight_data.hdf5 import STRUCTURE_CHECK_VERSION
 
 log = logging.getLogger(__name__)
 
@@ -92,7 +93,7 @@ def load_flight(session: Session, claim: Claim) -> FlightInputs:
     marks the flight ``processing``."""
     settings = get_settings()
     row = session.execute(
-        select(FlightFile.storage_path, Flight.id, Flight.operator_id)
+        select(FlightFile.storage_path, FlightFile.structure_check_version, Flight.id, Flight.operator_id)
         .join(Flight, Flight.flight_file_id == FlightFile.id)
         .where(Flight.id == claim.flight_id)
     ).one()
@@ -106,6 +107,7 @@ def load_flight(session: Session, claim: Claim) -> FlightInputs:
         mapping=operator_mapping(session, row.operator_id),
         versions=versions,
         cached=find_observation(session, row.id, versions) is not None,
+        structure_checked=row.structure_check_version == STRUCTURE_CHECK_VERSION,
     )
 
 

@@ -111,16 +111,20 @@ def read_flight_file(
     limits: ReadLimits | None = None,
     mapping: ParameterMapping = BUILTIN,
     parameters: Collection[str] | None = None,
+    structure_checked: bool = False,
 ) -> FlightData:
     """Read a QAR file of any supported format (``max_samples`` or ``limits`` bound what is decoded),
     parameter names, units and states resolved by ``mapping`` (the operator's). With ``parameters``
     (standard names or aliases) only those are kept, e.g. the observer's channels of a full FDA file;
-    the others are still checked as the header reader checks them."""
+    the others are still checked as the header reader checks them. ``structure_checked``: the file
+    already passed :func:`read_flight_header` (an accepted upload, under the rules of
+    :data:`~models.flight_data.hdf5.STRUCTURE_CHECK_VERSION`), so an HDF5 file's object walk
+    (:func:`~models.flight_data.hdf5.check_structure`) is not repeated; sizes are still checked."""
     limits = limits or ReadLimits(max_samples=max_samples)
     only = None if parameters is None else frozenset(standard_name(p) for p in parameters)
     with decompressed(path, limits, mapping) as (plain, file_format):
         if file_format == "hdf5":
-            return read_hdf5(plain, limits=limits, mapping=mapping, only=only)
+            return read_hdf5(plain, limits=limits, mapping=mapping, only=only, structure_checked=structure_checked)
         if file_format == "parquet":
             return read_parquet(plain, limits, mapping, only)
         return read_csv(plain, mapping, limits, only)

@@ -41,6 +41,9 @@ ALLOWED_FILTERS = {1: "deflate (gzip)", 2: "shuffle", 3: "fletcher32"}
 FDA_DATASET_KWARGS = {"compression": "gzip", "compression_opts": 6}
 #: states a values_mapping may name, and characters per state name
 MAX_STATES, MAX_STATE_LENGTH = 256, 64
+#: version of :func:`check_structure`'s rules (raise it when they change): a file recorded as having passed
+#: this version (at upload) is not walked again when it is read
+STRUCTURE_CHECK_VERSION = 1
 #: samples decoded per block when verifying a dataset without holding it in memory
 VERIFY_BLOCK_SAMPLES = 1 << 20
 UNREADABLE = "unreadable HDF5 file (corrupt, truncated or not HDF5)"
@@ -363,6 +366,7 @@ def _read(
     samples: Literal[True],
     mapping: ParameterMapping,
     only: frozenset[str] | None = None,
+    structure_checked: bool = False,
 ) -> FlightData: ...
 @overload
 def _read(
@@ -371,13 +375,20 @@ def _read(
     samples: Literal[False],
     mapping: ParameterMapping,
     only: frozenset[str] | None = None,
+    structure_checked: bool = False,
 ) -> FlightHeader: ...
 def _read(
-    path: str | Path, limits: ReadLimits, samples: bool, mapping: ParameterMapping, only: frozenset[str] | None = None
+    path: str | Path,
+    limits: ReadLimits,
+    samples: bool,
+    mapping: ParameterMapping,
+    only: frozenset[str] | None = None,
+    structure_checked: bool = False,
 ) -> FlightData | FlightHeader:
     with _open(path) as f:
         try:
-            check_structure(f, limits)
+            if not structure_checked:
+                check_structure(f, limits)
             notes: list[str] = []
             series = _series(f, limits, notes, mapping)
             attributes, attribute_notes = root_attributes(f, limits)
@@ -423,13 +434,15 @@ def read_hdf5(
     limits: ReadLimits | None = None,
     mapping: ParameterMapping = BUILTIN,
     only: frozenset[str] | None = None,
+    structure_checked: bool = False,
 ) -> FlightData:
-    """Read an HDF5 file in the FlightDataAccessor layout, after :func:`check_structure`.
+    """Read an HDF5 file in the FlightDataAccessor layout, after :func:`check_structure` (unless
+    ``structure_checked``: the file passed it before, under these limits, e.g. at upload).
 
     ``max_samples`` (or ``limits.max_samples``) bounds what is decoded; sizes are checked before
     any sample is read. With ``only`` (standard names) only those parameters' samples are decoded.
     """
-    return _read(path, limits or ReadLimits(max_samples=max_samples), True, mapping, only)
+    return _read(path, limits or ReadLimits(max_samples=max_samples), True, mapping, only, structure_checked)
 
 
 def read_hdf5_header(

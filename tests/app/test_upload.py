@@ -14,6 +14,7 @@ import pytest
 from sqlalchemy import func, select
 
 from models.flight_data import FlightData, Parameter, write_csv, write_hdf5
+from models.flight_data.hdf5 import STRUCTURE_CHECK_VERSION
 from tests.hostile_files import build, refused_corpus, write_victim
 
 
@@ -124,6 +125,7 @@ def test_hdf5_upload_is_detected_and_stored_by_content_not_by_name(
     stored = db_session.scalars(select(FlightFile)).one()
     assert stored.storage_path == f"{tenant.operator_id}/{digest[:2]}/{digest}.h5"
     assert (settings.resolved_storage_dir / stored.storage_path).read_bytes() == hdf5_bytes
+    assert stored.structure_check_version == STRUCTURE_CHECK_VERSION  # the worker does not walk it again
 
 
 @pytest.mark.usefixtures("publish_to_test_broker")
@@ -474,12 +476,13 @@ def test_a_failed_flight_is_processed_again_when_its_file_is_sent_again(
 ):
     from sqlalchemy import update
 
-    from app.flights.tables import Flight
+    from app.flights.tables import Flight, FlightFile
     from app.processing.tables import ProcessingJob
 
     first = upload(client, tenant, aircraft_id, hdf5_bytes, "f.h5")
     flight_id = first.json()["flight_id"]
-    # as an earlier reader left it: the flight failed, its job is final
+    # as an earlier reader left it: the flight failed, its job is final, its file stored before the check's mark
+    db_session.execute(update(FlightFile).values(structure_check_version=None))
     db_session.execute(update(Flight).where(Flight.id == flight_id).values(status="failed", error="old reader bug"))
     db_session.execute(
         update(ProcessingJob)
@@ -492,6 +495,8 @@ def test_a_failed_flight_is_processed_again_when_its_file_is_sent_again(
     assert again.json()["flight_id"] == flight_id and again.json()["status"] == "received"
     status = client.get(again.json()["status_url"], headers=tenant.headers).json()
     assert status["error"] is None and [j["status"] for j in status["jobs"]] == ["queued"]
+    db_session.expire_all()
+    assert db_session.scalars(select(FlightFile)).one().structure_check_version == STRUCTURE_CHECK_VERSION
     assert upload(client, tenant, aircraft_id, hdf5_bytes, "f.h5").status_code == 200  # not failed: a duplicate
 
 

@@ -3,6 +3,7 @@ first stages on files it cannot process."""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
 
@@ -12,15 +13,16 @@ from sqlalchemy.exc import OperationalError
 from sqlalchemy.orm import Session
 
 from app.db import get_sessionmaker, utcnow
-from app.flights.tables import Flight
+from app.flights.tables import Flight, FlightFile
 from app.processing.jobs import Claim, JobSteps, beat, claim_job, close_job, heartbeat, heartbeat_timeout, run_job
-from app.processing.observation import INPUT_ERRORS, FlightInputs
+from app.processing.observation import INPUT_ERRORS, FlightInputs, process_file
 from app.processing.redispatch import redispatch_stale_jobs
 from app.processing.service import PROCESS_FLIGHT_STEPS, load_flight, record_flight_failure
 from app.processing.tables import PROCESS_FLIGHT, ProcessingJob
 from app.processing.task_names import PROCESS_FLIGHT_TASK, TASK_BY_KIND
 from models.flight_data import read_flight_header
 from models.flight_data.attributes import recorded_start
+from models.flight_data.hdf5 import STRUCTURE_CHECK_VERSION
 from models.flight_data.summary import FlightSummary, summarise_flight
 from tests.hostile_files import accepted_corpus, build, refused_corpus, write_victim
 
@@ -259,6 +261,31 @@ def test_hostile_root_attributes_are_stored_bounded(queued_job, db_session: Sess
     job, flight = reload(db_session, job)
     assert flight.status == "processed" and flight.parameters == ["Pitch"]
     assert check(flight.file_attributes), flight.file_attributes
+
+
+@pytest.mark.parametrize("mark", [None, STRUCTURE_CHECK_VERSION - 1, STRUCTURE_CHECK_VERSION])
+def test_the_worker_walks_a_file_only_if_the_upload_check_did_not(
+    queued_job, db_session: Session, tmp_path, monkeypatch, mark
+) -> None:  # type: ignore[no-untyped-def]
+    """A file that passed the current upload structure check is not walked again; one stored without it (or
+    under older rules) is; the summary is the upload check's either way."""
+    from models.flight_data import hdf5
+    from tests.fda_files import write_fda_touchdown
+
+    walks = []
+    walk = hdf5.check_structure
+    monkeypatch.setattr(hdf5, "check_structure", lambda f, limits: walks.append(f.filename) or walk(f, limits))
+    job = queued_job(write_fda_touchdown(tmp_path / "touchdown.hdf5").read_bytes())
+    db_session.execute(update(FlightFile).values(structure_check_version=mark))
+    db_session.commit()
+    with get_sessionmaker()() as session:
+        claim = claim_job(session, job.id, PROCESS_FLIGHT, "task-1", utcnow())
+        assert claim is not None
+        inputs = load_flight(session, claim)
+    assert inputs.structure_checked == (mark == STRUCTURE_CHECK_VERSION)
+    outcome = process_file(replace(inputs, cached=True))  # the decode and summary, without the observer
+    assert len(walks) == (0 if mark == STRUCTURE_CHECK_VERSION else 1)
+    assert outcome.summary == summarise_flight(read_flight_header(inputs.path))
 
 
 def test_fda_file_is_recorded_with_its_start_duration_and_safe_attributes(

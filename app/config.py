@@ -56,6 +56,13 @@ class Settings(BaseSettings):
     rate_limit_per_minute: int = Field(
         1200, ge=0, description="Requests one API key may make per minute (all API processes together); 0: off."
     )
+    read_cache_ttl_s: float = Field(
+        1.0,
+        ge=0,
+        le=60,
+        description="Longest time a read answer (fleet, fatigue, log card) is reused per API process, s; a write "
+        "committed through any session shows at once (see app/read_cache.py). 0: off.",
+    )
     max_concurrent_uploads_per_key: int = Field(4, ge=1, description="Uploads one API key may stream at once.")
     storage_quota_bytes: int = Field(
         100 * 1024**3, ge=0, description="Raw flight files one operator may store, bytes; 0: no quota."

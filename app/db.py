@@ -16,6 +16,7 @@ from sqlalchemy.sql.dml import UpdateBase
 from sqlalchemy.types import TypeDecorator
 
 from app.config import get_settings
+from app.read_cache import track_writes
 
 if TYPE_CHECKING:
     from alembic.config import Config
@@ -138,8 +139,10 @@ def get_engine() -> Engine:
 
 @lru_cache
 def get_sessionmaker() -> sessionmaker[Session]:
-    """Session factory bound to :func:`get_engine`."""
-    return sessionmaker(bind=get_engine(), expire_on_commit=False)
+    """Session factory bound to :func:`get_engine`; a commit that wrote bumps the read cache's data version."""
+    sessions = sessionmaker(bind=get_engine(), expire_on_commit=False)
+    track_writes(sessions)
+    return sessions
 
 
 def clear_caches() -> None:

@@ -29,6 +29,7 @@ from app.observability.router import router as metrics_router
 from app.problems import install_problem_handlers, problem_response
 from app.processing.engine import current_versions
 from app.processing.router import router as processing_router
+from app.read_cache import ReadCache
 from app.throttle import close_clients
 
 SWEEP_INTERVAL_S = 600.0
@@ -91,6 +92,7 @@ def create_app() -> FastAPI:
     install_problem_handlers(app)
     app.add_exception_handler(sqlalchemy.exc.TimeoutError, database_busy)
     app.add_exception_handler(sqlalchemy.exc.OperationalError, database_busy)
+    app.add_middleware(ReadCache)  # inside the gate: the key and rate limit are checked first
     app.add_middleware(RequestGate, streaming_paths=UPLOAD_PATH)
     app.add_middleware(RequestObservability)  # outermost: sees every answer, the gate's too
     app.include_router(health_router)

@@ -1,6 +1,7 @@
 """Per-key request rate limits and concurrent-upload caps, counted in Redis so every API process
-shares them. Plain transactions (MULTI/EXEC), no Lua, on redis-py's asyncio client: a check never
-blocks the event loop. If Redis cannot be reached the limits are not applied (logged): the broker's
+shares them. Pipelines (a request's count in one round trip, with the read cache's data version) and plain
+transactions (MULTI/EXEC, the upload slots), no Lua, on redis-py's asyncio client: a check never blocks the event
+loop. If Redis cannot be reached the limits are not applied (logged): the broker's
 outage must not take the read API down with it.
 """
 
@@ -47,23 +48,33 @@ async def close_clients() -> None:
     clients.clear()
 
 
-async def over_rate(url: str, key: str, limit: int, window_s: int = 60) -> int | None:
-    """Count one request of API key ``key`` (its prefix) in the current fixed window; seconds until the next window when
-    the key has already made ``limit`` requests in it (None when within the limit or limits are off)."""
-    if limit <= 0:
-        return None
+async def count_request(
+    url: str, key: str, limit: int, version_key: str | None = None, window_s: int = 60
+) -> tuple[int | None, int | None]:
+    """Count one request of API key ``key`` (its prefix) in the current fixed window, and read the counter at
+    ``version_key`` in the same round trip. Returns the seconds until the next window when the key has already
+    made ``limit`` requests in it (None when within the limit or limits are off), and the counter's value (None
+    when not asked for or Redis is unreachable; 0 before its first increment)."""
+    if limit <= 0 and version_key is None:
+        return None, None
     now = time.time()
     window = int(now // window_s)
     counter = f"{PREFIX}:rate:{key}:{window}"
     try:
-        pipe = _client(url).pipeline(transaction=True)
-        pipe.incr(counter)
-        pipe.expire(counter, 2 * window_s)
-        count = (await pipe.execute())[0]
+        pipe = _client(url).pipeline(transaction=False)  # one write, one round trip; MULTI/EXEC cost two replies more
+        if limit > 0:
+            pipe.incr(counter)
+            pipe.expire(counter, 2 * window_s)
+        if version_key is not None:
+            pipe.get(version_key)
+        replies = await pipe.execute()
     except redis.RedisError:
         log.warning("rate limit not checked: broker unreachable", exc_info=True)
-        return None
-    return max(1, int((window + 1) * window_s - now + 0.999)) if count > limit else None
+        return None, None
+    version = int(replies[-1] or 0) if version_key is not None else None
+    if limit > 0 and replies[0] > limit:
+        return max(1, int((window + 1) * window_s - now + 0.999)), version
+    return None, version
 
 
 @asynccontextmanager

@@ -20,7 +20,8 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 from app.auth.service import Principal, principal_for, remembered_principal
 from app.config import Settings, get_settings
 from app.problems import Problem, problem_response
-from app.throttle import over_rate
+from app.read_cache import DATA_VERSION_KEY
+from app.throttle import count_request
 
 API_PREFIX = "/v1/"
 
@@ -116,7 +117,7 @@ class RequestGate:
         headers = Headers(scope=scope)
         try:
             if scope["path"].startswith(API_PREFIX):
-                scope.setdefault("state", {})["principal"] = await self._authenticate(headers, settings)
+                await self._authenticate(headers, settings, scope.setdefault("state", {}))
             paced = PacedReceive(receive, settings.body_idle_timeout_s, settings.body_min_rate_bytes_per_s)
             if scope["method"] == "POST" and self.streaming_paths.fullmatch(scope["path"]):
                 await self.app(scope, paced, send)
@@ -139,7 +140,8 @@ class RequestGate:
             return
         await self.app(scope, replay(body, receive), send)
 
-    async def _authenticate(self, headers: Headers, settings: Settings) -> Principal:
+    async def _authenticate(self, headers: Headers, settings: Settings, state: dict[str, object]) -> None:
+        """Put the key's principal in ``state`` (and the data version the read cache keys answers by), or raise."""
         header = settings.api_key_header
         presented = headers.get(header)
         if not presented:
@@ -153,7 +155,12 @@ class RequestGate:
             ) from None
         if principal is None:
             raise unauthorized("unknown, revoked or expired API key", header)
-        retry_after = await over_rate(settings.broker_url, principal.key_prefix, settings.rate_limit_per_minute)
+        retry_after, state["data_version"] = await count_request(
+            settings.broker_url,
+            principal.key_prefix,
+            settings.rate_limit_per_minute,
+            DATA_VERSION_KEY if settings.read_cache_ttl_s > 0 else None,
+        )
         if retry_after is not None:
             raise Problem(
                 429,
@@ -163,7 +170,7 @@ class RequestGate:
                 headers={"Retry-After": str(retry_after)},
                 rate_limit_per_minute=settings.rate_limit_per_minute,
             )
-        return principal
+        state["principal"] = principal
 
 
 def principal_of(scope: Scope) -> Principal | None:

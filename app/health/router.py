@@ -54,8 +54,8 @@ def worker_consuming() -> dict[str, object]:
 
 @router.head("/live", include_in_schema=False)
 @router.get("/live")
-def live() -> dict[str, str]:
-    """The process is up (GET or HEAD)."""
+async def live() -> dict[str, str]:
+    """The process is up (GET or HEAD). A coroutine (no I/O): answered on the event loop, no thread hop."""
     return {"status": "ok"}
 
 

@@ -7,10 +7,11 @@ so uvicorn's and Celery's loggers come out in the same form.
 
 from __future__ import annotations
 
-import json
 import logging
 import sys
 from datetime import UTC, datetime
+
+import orjson
 
 from app.observability import context
 
@@ -18,7 +19,7 @@ TEXT_FORMAT = "%(asctime)s %(levelname)s %(name)s: %(message)s"
 
 
 class JsonFormatter(logging.Formatter):
-    """A log record as one line of JSON; ``extra=`` fields that are JSON-serialisable are kept."""
+    """A log record as one line of JSON; ``extra=`` fields are kept (as their repr when JSON has no form for them)."""
 
     _standard = set(vars(logging.makeLogRecord({}))) | {"message", "asctime", "taskName"}
 
@@ -34,14 +35,11 @@ class JsonFormatter(logging.Formatter):
                 entry[key] = value
         for key, value in vars(record).items():
             if key not in self._standard and key not in entry:
-                try:
-                    json.dumps(value)
-                except (TypeError, ValueError):
-                    value = repr(value)
                 entry[key] = value
         if record.exc_info:
             entry["exception"] = self.formatException(record.exc_info)
-        return json.dumps(entry, ensure_ascii=False)
+        # orjson (the access log writes a line per request): a value it cannot write is written as its repr
+        return orjson.dumps(entry, default=repr, option=orjson.OPT_NON_STR_KEYS).decode()
 
 
 def configure_logging(log_format: str = "json", level: int | str = logging.INFO) -> None:

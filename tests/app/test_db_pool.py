@@ -27,7 +27,7 @@ def test_no_connection_in_time_is_a_503_problem(client, tenant, reconfigure, cap
     assert client.get("/v1/aircraft", headers=tenant.headers).status_code == 200  # the key is remembered now
     held = [get_engine().connect() for _ in range(2)]  # the pool's one connection and its one overflow
     try:
-        refused = client.get("/v1/aircraft", headers=tenant.headers)
+        refused = client.get("/v1/components", headers=tenant.headers)  # not read before: no kept answer
     finally:
         for connection in held:
             connection.close()

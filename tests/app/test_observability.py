@@ -7,6 +7,7 @@ import logging
 import os
 import subprocess
 import sys
+import threading
 
 from celery import Celery
 from prometheus_client import REGISTRY
@@ -133,11 +134,13 @@ def test_json_log_lines_carry_request_and_task_ids():
     try:
         record = logging.makeLogRecord({"name": "gearlife.x", "levelname": "INFO", "msg": "hello %s", "args": ("you",)})
         record.duration_ms = 1.5
+        record.thing = threading.Lock()  # no JSON form: written as its repr
         line = json.loads(formatter.format(record))
     finally:
         context.request_id.reset(token)
     assert line["message"] == "hello you" and line["request_id"] == "req-1" and line["duration_ms"] == 1.5
     assert line["level"] == "INFO" and line["logger"] == "gearlife.x" and "task_id" not in line
+    assert line["thing"].startswith("<unlocked _thread.lock object")
     try:
         raise RuntimeError("boom")
     except RuntimeError:

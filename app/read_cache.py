@@ -1,0 +1,154 @@
+"""A short per-process cache of the read API's answers, keyed by a data version every committed write bumps.
+
+Dashboards poll the same few views (fleet summary, a gear's fatigue, a log card) from many clients; each answer
+costs several queries and a serialisation, while a repeat costs what ``/health/live`` costs. An answer is kept
+for at most ``read_cache_ttl_s`` (default 1 s) and only under the data version it was computed at:
+
+- the data version is one Redis counter, read in the same round trip as the rate limit
+  (:func:`app.throttle.count_request`), and incremented after every database commit that wrote something (a
+  session event, so the worker's damage commits, the API's writes, the CLI's and any other session's count);
+  a write is visible to every API process as soon as its commit returns;
+- the key and the rate limit are checked before the cache (:class:`app.auth.gate.RequestGate`), and an answer
+  is kept per API key (so per tenant and scopes; a key lacking the scope gets its own 403, never kept): tenants
+  stay apart, and a revoked key stops at the gate;
+- without a version (Redis unreachable) nothing is cached; a write the version did not record (SQL outside a
+  session, a bump lost to a Redis outage) or the clock passing a log-card entry dated ahead shows within the TTL.
+
+Only ``GET`` answers 200 of :data:`CACHED_PATHS` (JSON, not files) are kept, at most ``MAX_ENTRIES`` per process.
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+import time
+from collections import OrderedDict
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any
+
+import redis
+from sqlalchemy import event
+from sqlalchemy.orm import ORMExecuteState, Session, SessionTransaction, sessionmaker
+from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+from app.broker import broker_client
+from app.config import get_settings
+
+#: the Redis counter of committed writes
+DATA_VERSION_KEY = "gearlife:data-version"
+#: the read views kept: aircraft, components, log cards and their entries, fatigue, fleet summary
+CACHED_PATHS = re.compile(
+    r"/v1/(aircraft(/\d+(/gears/[^/]+/fatigue)?)?"
+    r"|components(/\d+(/log-card|/fatigue(/history)?)?)?"
+    r"|log-card-entries(/\d+)?"
+    r"|fleet/gears)"
+)
+MAX_ENTRIES = 1024
+#: a larger answer is not kept, bytes
+MAX_BODY_BYTES = 1024 * 1024
+#: the session marker of a transaction that wrote
+_WROTE = "gearlife_wrote"
+
+log = logging.getLogger(__name__)
+
+
+@lru_cache
+def _version_client(url: str) -> redis.Redis:
+    return broker_client(url)
+
+
+def bump_data_version() -> None:
+    """Increment the data version (cached answers computed before are not served again); a Redis error is logged,
+    never raised: the write has committed, and the cache's TTL bounds what the lost bump would have hidden."""
+    settings = get_settings()
+    if settings.read_cache_ttl_s <= 0:
+        return
+    try:
+        _version_client(settings.broker_url).incr(DATA_VERSION_KEY)
+    except (redis.RedisError, OSError):
+        log.warning("data version not bumped (cached reads may lag by %g s)", settings.read_cache_ttl_s, exc_info=True)
+
+
+def track_writes(sessions: sessionmaker[Session]) -> None:
+    """Bump the data version after each commit of a session from ``sessions`` that wrote (flushed ORM changes or
+    executed an INSERT, UPDATE or DELETE)."""
+
+    @event.listens_for(sessions, "after_flush")
+    def _flushed(session: Session, _context: object) -> None:
+        session.info[_WROTE] = True
+
+    @event.listens_for(sessions, "do_orm_execute")
+    def _executed(state: ORMExecuteState) -> None:
+        if state.is_insert or state.is_update or state.is_delete:
+            state.session.info[_WROTE] = True
+
+    @event.listens_for(sessions, "after_commit")
+    def _committed(session: Session) -> None:
+        if session.info.pop(_WROTE, False):
+            bump_data_version()
+
+    @event.listens_for(sessions, "after_transaction_end")
+    def _ended(session: Session, transaction: SessionTransaction) -> None:
+        if transaction.parent is None:  # rolled back (a commit bumped before this)
+            session.info.pop(_WROTE, None)
+
+
+@dataclass(frozen=True)
+class _Answer:
+    expires: float
+    route: Any
+    start: Message
+    body: bytes
+
+
+class ReadCache:
+    """ASGI middleware inside :class:`app.auth.gate.RequestGate` (which puts the principal and the data version in
+    the scope's state): answers a repeated ``GET`` from the kept answer, keeps new ones."""
+
+    def __init__(self, app: ASGIApp) -> None:
+        self.app = app
+        self.answers: OrderedDict[tuple[Any, ...], _Answer] = OrderedDict()
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        ttl = get_settings().read_cache_ttl_s
+        state = scope.get("state") or {}
+        principal = state.get("principal")
+        version = state.get("data_version")
+        if (
+            ttl <= 0
+            or scope["type"] != "http"
+            or scope["method"] != "GET"
+            or principal is None
+            or version is None
+            or not CACHED_PATHS.fullmatch(scope["path"])
+        ):
+            await self.app(scope, receive, send)
+            return
+        key = (principal.key_id, version, scope["path"], scope["query_string"])
+        now = time.monotonic()
+        answer = self.answers.get(key)
+        if answer is not None and answer.expires > now:
+            scope["route"] = answer.route  # the access log and metrics name the route as for a computed answer
+            await send({**answer.start, "headers": list(answer.start["headers"])})  # outer layers add headers
+            await send({"type": "http.response.body", "body": answer.body})
+            return
+        start: Message | None = None
+        chunks: list[bytes] = []
+        size = 0
+
+        async def keep(message: Message) -> None:
+            nonlocal start, size
+            if message["type"] == "http.response.start":
+                start = {**message, "headers": list(message["headers"])}
+            elif message["type"] == "http.response.body" and start is not None and start["status"] == 200:
+                size += len(message.get("body", b""))
+                chunks.append(message.get("body", b""))
+            await send(message)
+
+        await self.app(scope, receive, keep)
+        if start is not None and start["status"] == 200 and size <= MAX_BODY_BYTES:
+            self.answers[key] = _Answer(now + ttl, scope.get("route"), start, b"".join(chunks))
+            self.answers.move_to_end(key)
+            while len(self.answers) > MAX_ENTRIES:
+                self.answers.popitem(last=False)

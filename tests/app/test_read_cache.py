@@ -1,0 +1,125 @@
+"""The read cache (app/read_cache.py): a repeated read is the kept answer for at most the TTL, a committed write
+shows at once, answers stay with their API key, and without the data version nothing is kept. (That the rate limit
+counts kept answers too: tests/app/test_upload_limits.py reads one path four times under a limit of three.)"""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+from sqlalchemy import text, update
+
+AIRCRAFT = {"registration": "D-AGLA", "msn": "1", "aircraft_type": "A320"}
+COMPONENT = {"part_number": "201587001", "serial_number": "C1", "life_limit_cycles": 50000}
+
+
+@pytest.fixture
+def component_id(client, tenant) -> int:  # type: ignore[no-untyped-def]
+    response = client.post("/v1/components", json=COMPONENT, headers=tenant.headers)
+    assert response.status_code == 201, response.text
+    return int(response.json()["id"])
+
+
+def rename_outside_any_session(component_id: int, description: str) -> None:
+    """A write the data version does not see (SQL on a bare connection, as a manual fix would be)."""
+    from app.db import get_engine
+
+    with get_engine().begin() as connection:
+        connection.execute(
+            text("UPDATE components SET description = :d WHERE id = :id"), {"d": description, "id": component_id}
+        )
+
+
+def description(client, tenant, component_id: int) -> str:  # type: ignore[no-untyped-def]
+    response = client.get(f"/v1/components/{component_id}", headers=tenant.headers)
+    assert response.status_code == 200, response.text
+    return str(response.json()["description"])
+
+
+def test_a_repeated_read_is_the_kept_answer_for_at_most_the_ttl(client, tenant, component_id, reconfigure) -> None:  # type: ignore[no-untyped-def]
+    reconfigure(read_cache_ttl_s=0.5)
+    first = client.get(f"/v1/components/{component_id}", headers=tenant.headers)
+    rename_outside_any_session(component_id, "renamed")
+    kept = client.get(f"/v1/components/{component_id}", headers=tenant.headers)
+    assert kept.json()["description"] == "" and kept.content == first.content
+    # outer layers still run: a request id of its own, the route in the access log
+    assert kept.headers["X-Request-ID"] != first.headers["X-Request-ID"]
+    assert kept.headers.get_list("X-Request-ID") == [kept.headers["X-Request-ID"]]
+    time.sleep(0.6)
+    assert description(client, tenant, component_id) == "renamed"
+
+
+def test_the_kept_answer_keeps_its_headers_and_the_route_label(client, tenant, reconfigure, caplog) -> None:  # type: ignore[no-untyped-def]
+    for n in range(3):
+        body = {**AIRCRAFT, "registration": f"D-AGL{n}", "msn": str(n)}
+        assert client.post("/v1/aircraft", json=body, headers=tenant.headers).status_code == 201
+    first, kept = (client.get("/v1/aircraft?limit=2", headers=tenant.headers) for _ in range(2))
+    assert kept.headers["Link"] == first.headers["Link"] == '</v1/aircraft?limit=2&offset=2>; rel="next"'
+    routes = [r.__dict__.get("route") for r in caplog.records if r.name == "gearlife.access"]
+    assert routes[-2:] == ["/v1/aircraft", "/v1/aircraft"]
+
+
+def test_a_write_committed_in_a_session_shows_at_once(client, tenant, component_id, db_session, reconfigure) -> None:  # type: ignore[no-untyped-def]
+    from app.fleet.tables import Component
+
+    reconfigure(read_cache_ttl_s=60)
+    assert description(client, tenant, component_id) == ""
+    db_session.execute(update(Component).where(Component.id == component_id).values(description="by statement"))
+    db_session.commit()  # as the worker's damage commit: another process, no request
+    assert description(client, tenant, component_id) == "by statement"
+    component = db_session.get(Component, component_id)
+    component.description = "by the unit of work"
+    db_session.commit()
+    assert description(client, tenant, component_id) == "by the unit of work"
+
+
+def test_a_write_through_the_api_shows_at_once(client, tenant, component_id, reconfigure) -> None:  # type: ignore[no-untyped-def]
+    reconfigure(read_cache_ttl_s=60)
+    path = f"/v1/components/{component_id}/log-card"
+    assert client.get(path, headers=tenant.headers).json()["entries"] == []
+    aircraft = client.post("/v1/aircraft", json=AIRCRAFT, headers=tenant.headers).json()["id"]
+    entry = {
+        "event": "install",
+        "aircraft_id": aircraft,
+        "position": "MLG-L",
+        "performed_at": "2024-01-01T12:00:00Z",
+        "aircraft_cycles": 100,
+    }
+    assert client.post(path, json=entry, headers=tenant.headers).status_code == 201
+    assert [e["event"] for e in client.get(path, headers=tenant.headers).json()["entries"]] == ["install"]
+
+
+def test_a_kept_answer_stays_with_its_key(client, tenant, other_tenant, tenant_factory, component_id) -> None:  # type: ignore[no-untyped-def]
+    path = f"/v1/components/{component_id}/fatigue"
+    uploader = tenant_factory(("upload",))
+    for key in (other_tenant, uploader):  # each key used once before: no write (last-used time) in between below
+        assert client.get("/health/live", headers=key.headers).status_code == 200
+        client.get("/v1/aircraft", headers=key.headers)
+    assert client.get(path, headers=tenant.headers).status_code == 200
+    foreign = client.get(path, headers=other_tenant.headers)
+    assert foreign.status_code == 404 and foreign.headers["content-type"] == "application/problem+json"
+    assert client.get(path, headers=uploader.headers).status_code == 403
+
+
+def test_a_revoked_key_gets_no_kept_answer(client, tenant, component_id) -> None:  # type: ignore[no-untyped-def]
+    path = f"/v1/components/{component_id}"
+    assert client.get(path, headers=tenant.headers).status_code == 200
+    key_id = client.get("/v1/api-keys", headers=tenant.headers).json()["items"][0]["id"]
+    assert client.post(f"/v1/api-keys/{key_id}/revoke", headers=tenant.headers).status_code == 200
+    refused = client.get(path, headers=tenant.headers)
+    assert refused.status_code == 401 and refused.headers["content-type"] == "application/problem+json"
+
+
+def test_without_the_data_version_nothing_is_kept(client, tenant, component_id, reconfigure, caplog) -> None:  # type: ignore[no-untyped-def]
+    reconfigure(redis_url="redis://127.0.0.1:1/0", read_cache_ttl_s=60)  # nothing listens on port 1
+    assert description(client, tenant, component_id) == ""
+    rename_outside_any_session(component_id, "renamed")
+    assert description(client, tenant, component_id) == "renamed"
+    assert any(r.getMessage().startswith("rate limit not checked") for r in caplog.records)
+
+
+def test_a_ttl_of_zero_keeps_nothing(client, tenant, component_id, reconfigure) -> None:  # type: ignore[no-untyped-def]
+    reconfigure(read_cache_ttl_s=0)
+    assert description(client, tenant, component_id) == ""
+    rename_outside_any_session(component_id, "renamed")
+    assert description(client, tenant, component_id) == "renamed"

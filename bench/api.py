@@ -10,11 +10,13 @@ part of every request. The fleet is written straight to the app's tables (aircra
 files, flights, observations, landings, damage rows, state and assessment per component, as the pipeline leaves
 them, with made-up damage figures), then :func:`app.fatigue.service.refresh_read_summaries` runs as at a damage
 commit. Endpoints: ``GET /v1/aircraft``, ``GET /v1/components/{id}/log-card``, the per-component and per-gear
-fatigue, the FI history (first page), the fleet summary sorted by the fatigue index including imputed damage, and ``GET /health/live`` as the
-baseline (no database, no key): the machine is shared, so each endpoint's p99 is also given as a ratio to the
+fatigue, the FI history (first page), the fleet summary sorted by the fatigue index including imputed damage, the
+per-component fatigue of all 200 struts in turn (reads the read cache seldom answers: app/read_cache.py keeps an
+answer per key and URL for ``GEARLIFE_READ_CACHE_TTL_S``, so the single-URL rows are mostly kept answers), and
+``GET /health/live`` as the baseline (no database, no key): the machine is shared, so each endpoint's p99 is also given as a ratio to the
 baseline's at the same clients in the same run, and each figure at 10,000 flights as a ratio to 1,000; the CPU
 time per request of each endpoint, the app called in the bench's own process, is the figure least disturbed by
-the machine's load.
+the machine's load; it is given with the read cache off (every answer computed) and on (as served).
 Goal (issues 7 and 10): p99 <= 50 ms at 50 clients, not growing with the flights. Prints a table and writes
 ``bench/results/api.json``.
 
@@ -62,15 +64,17 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-async def client_loop(port: int, request: bytes, until: float, latencies: list[float], errors: list[int]) -> None:
-    """One keep-alive connection sending ``request`` back to back until ``until`` (at least once)."""
+async def client_loop(
+    port: int, requests: list[bytes], until: float, latencies: list[float], errors: list[int]
+) -> None:
+    """One keep-alive connection sending ``requests`` in turn, back to back, until ``until`` (at least once)."""
     reader, writer = await asyncio.open_connection("127.0.0.1", port)
     try:
-        first = True
-        while first or time.perf_counter() < until:
-            first = False
+        sent = 0
+        while not sent or time.perf_counter() < until:
             start = time.perf_counter()
-            writer.write(request)
+            writer.write(requests[sent % len(requests)])
+            sent += 1
             head = await reader.readuntil(b"\r\n\r\n")
             status = int(head[9:12])
             length = next(
@@ -86,15 +90,20 @@ async def client_loop(port: int, request: bytes, until: float, latencies: list[f
         writer.close()
 
 
-def measure(port: int, path: str, key: str, clients: int, seconds: float) -> dict[str, float]:
-    request = f"GET {path} HTTP/1.1\r\nHost: 127.0.0.1\r\n{HEADER}: {key}\r\n\r\n".encode()
+def measure(port: int, paths: list[str], key: str, clients: int, seconds: float) -> dict[str, float]:
+    """Latency and throughput of ``clients`` connections each sending GETs of ``paths`` in turn (each client
+    starting at its own place) for ``seconds``."""
+    requests = [f"GET {path} HTTP/1.1\r\nHost: 127.0.0.1\r\n{HEADER}: {key}\r\n\r\n".encode() for path in paths]
     latencies: list[float] = []
     errors: list[int] = []
 
     async def run() -> float:
         start = time.perf_counter()
         until = start + seconds
-        await asyncio.gather(*(client_loop(port, request, until, latencies, errors) for _ in range(clients)))
+        offsets = (n * len(requests) // clients for n in range(clients))
+        await asyncio.gather(
+            *(client_loop(port, requests[o:] + requests[:o], until, latencies, errors) for o in offsets)
+        )
         return time.perf_counter() - start
 
     elapsed = asyncio.run(run())
@@ -354,23 +363,31 @@ def seed_flights(operator_id: int, fleet: dict[str, Any], first: int, last: int)
             session.commit()
 
 
-def endpoints(fleet: dict[str, Any]) -> dict[str, str]:
+#: the per-component fatigue of every strut in turn (each client starting at its own): reads that a kept answer
+#: seldom serves, so the cost of computing one under load
+DISTINCT = "GET /v1/components/{id}/fatigue, 200 struts in turn"
+
+
+def endpoints(fleet: dict[str, Any]) -> dict[str, list[str]]:
     aircraft_id, position, _, component_id = fleet["gears"][len(fleet["gears"]) // 2]
     return {
-        BASELINE: "/health/live",
-        "GET /v1/aircraft": "/v1/aircraft",
-        "GET /v1/components/{id}/log-card": f"/v1/components/{component_id}/log-card",
-        "GET /v1/components/{id}/fatigue": f"/v1/components/{component_id}/fatigue",
-        "GET /v1/aircraft/{id}/gears/{position}/fatigue": f"/v1/aircraft/{aircraft_id}/gears/{position}/fatigue",
-        "GET /v1/components/{id}/fatigue/history": f"/v1/components/{component_id}/fatigue/history",
-        "GET /v1/fleet/gears?sort=fatigue_index_with_imputed": "/v1/fleet/gears?sort=fatigue_index_with_imputed",
+        BASELINE: ["/health/live"],
+        "GET /v1/aircraft": ["/v1/aircraft"],
+        "GET /v1/components/{id}/log-card": [f"/v1/components/{component_id}/log-card"],
+        "GET /v1/components/{id}/fatigue": [f"/v1/components/{component_id}/fatigue"],
+        "GET /v1/aircraft/{id}/gears/{position}/fatigue": [f"/v1/aircraft/{aircraft_id}/gears/{position}/fatigue"],
+        "GET /v1/components/{id}/fatigue/history": [f"/v1/components/{component_id}/fatigue/history"],
+        "GET /v1/fleet/gears?sort=fatigue_index_with_imputed": ["/v1/fleet/gears?sort=fatigue_index_with_imputed"],
+        DISTINCT: [f"/v1/components/{gear[3]}/fatigue" for gear in fleet["gears"]],
     }
 
 
-def cpu_per_request(paths: dict[str, str], key: str, requests: int = 100) -> dict[str, float]:
+def cpu_per_request(paths: dict[str, list[str]], key: str, requests: int = 100) -> dict[str, dict[str, float]]:
     """CPU time (ms) per request of each endpoint, one client, the app called in this process (no HTTP server, no
     load generator): far less sensitive to the machine's load than latency. It includes SQLite's work (in-process)
-    but not PostgreSQL's (its own processes)."""
+    but not PostgreSQL's (its own processes). ``computed``: the read cache off, every answer computed; ``kept``:
+    the cache on, as served (a repeated path is the kept answer; the paths of :data:`DISTINCT` are each read once)."""
+    from app.config import get_settings
     from app.main import create_app
 
     app = create_app()
@@ -404,17 +421,27 @@ def cpu_per_request(paths: dict[str, str], key: str, requests: int = 100) -> dic
         if status != [200]:
             raise SystemExit(f"{path}: {status}")
 
-    async def run() -> dict[str, float]:
+    async def run() -> dict[str, dict[str, float]]:
+        cpu: dict[str, dict[str, float]] = {}
+        configured = os.environ.get("GEARLIFE_READ_CACHE_TTL_S")
         async with app.router.lifespan_context(app):
-            cpu = {}
-            for name, path in paths.items():
-                for _ in range(10):  # warm: statement caches, the key remembered
-                    await call(path)
-                started = time.process_time()
-                for _ in range(requests):
-                    await call(path)
-                cpu[name] = (time.process_time() - started) / requests * 1000
-            return cpu
+            for mode, ttl in (("computed", "0"), ("kept", configured or "1")):
+                os.environ["GEARLIFE_READ_CACHE_TTL_S"] = ttl
+                get_settings.cache_clear()
+                cpu[mode] = {}
+                for name, urls in paths.items():
+                    for n in range(10):  # warm: statement caches, the key remembered
+                        await call(urls[(len(urls) // 2 + n) % len(urls)])
+                    started = time.process_time()
+                    for n in range(requests):
+                        await call(urls[n % len(urls)])
+                    cpu[mode][name] = (time.process_time() - started) / requests * 1000
+        if configured is None:
+            os.environ.pop("GEARLIFE_READ_CACHE_TTL_S")
+        else:
+            os.environ["GEARLIFE_READ_CACHE_TTL_S"] = configured
+        get_settings.cache_clear()
+        return cpu
 
     return asyncio.run(run())
 
@@ -475,7 +502,7 @@ def main() -> None:
     workers = settings.api_workers
     rows: list[dict[str, Any]] = []
     seed_s: dict[int, float] = {}
-    cpu_ms: dict[int, dict[str, float]] = {}
+    cpu_ms: dict[int, dict[str, dict[str, float]]] = {}
     with tempfile.TemporaryDirectory(prefix="gl-bench-") as tmp:
         env = {**os.environ, "GEARLIFE_DATA_DIR": f"{tmp}/var", "GEARLIFE_RATE_LIMIT_PER_MINUTE": str(10**9)}
         redis = None
@@ -545,12 +572,21 @@ def main() -> None:
             f"{r['p99_vs_baseline']:>8.2f} {growth}  {verdict}"
         )
     print(
-        f"\nCPU ms per request, in-process, one client ({'SQLite included' if url.startswith('sqlite') else 'PostgreSQL not included'})"
+        f"\nCPU ms per request, in-process, one client ({'SQLite included' if url.startswith('sqlite') else 'PostgreSQL not included'}); "
+        "computed: read cache off; kept: as served (repeated reads are the kept answer)"
     )
-    print(f"{'endpoint':<52} " + " ".join(f"{n:>8}" for n in FLIGHTS) + f" {'10k/1k':>7}")
+    print(
+        f"{'endpoint':<52} "
+        + " ".join(f"{m} {n:>6}" for m in ("computed", "kept") for n in FLIGHTS)
+        + " 10k/1k computed"
+    )
     for name in paths:
-        row = [cpu_ms[n][name] for n in FLIGHTS]
-        print(f"{name:<52} " + " ".join(f"{v:>8.2f}" for v in row) + f" {row[-1] / row[0]:>7.2f}")
+        row = [cpu_ms[n][m][name] for m in ("computed", "kept") for n in FLIGHTS]
+        print(
+            f"{name:<52} "
+            + " ".join(f"{v:>{len(m) + 7}.2f}" for v, m in zip(row, ("computed",) * 2 + ("kept",) * 2))
+            + f" {row[1] / row[0]:>15.2f}"
+        )
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(
         json.dumps(

@@ -33,7 +33,7 @@ from sqlalchemy.orm import ORMExecuteState, Session, SessionTransaction, session
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from app.broker import broker_client
-from app.config import get_settings
+from app.config import Settings, get_settings
 
 #: the Redis counter of committed writes
 DATA_VERSION_KEY = "gearlife:data-version"
@@ -109,9 +109,16 @@ class ReadCache:
     def __init__(self, app: ASGIApp) -> None:
         self.app = app
         self.answers: OrderedDict[tuple[Any, ...], _Answer] = OrderedDict()
+        self.settings: Settings | None = None
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        ttl = get_settings().read_cache_ttl_s
+        settings = get_settings()
+        if (
+            settings is not self.settings
+        ):  # answers depend on the configuration (e.g. bands off): new settings, none kept
+            self.answers.clear()
+            self.settings = settings
+        ttl = settings.read_cache_ttl_s
         state = scope.get("state") or {}
         principal = state.get("principal")
         version = state.get("data_version")

@@ -123,3 +123,11 @@ def test_a_ttl_of_zero_keeps_nothing(client, tenant, component_id, reconfigure) 
     assert description(client, tenant, component_id) == ""
     rename_outside_any_session(component_id, "renamed")
     assert description(client, tenant, component_id) == "renamed"
+
+
+def test_no_answer_is_kept_across_a_change_of_settings(client, tenant, component_id, reconfigure) -> None:  # type: ignore[no-untyped-def]
+    reconfigure(read_cache_ttl_s=60)
+    assert description(client, tenant, component_id) == ""
+    rename_outside_any_session(component_id, "renamed")
+    reconfigure(read_cache_ttl_s=60, uncertainty_samples=0)  # answers depend on settings (bands on or off)
+    assert description(client, tenant, component_id) == "renamed"

@@ -150,6 +150,7 @@ def test_same_file_again_returns_the_existing_flight(client, tenant, aircraft_id
 def test_concurrent_uploads_of_one_file_make_one_flight(settings, tenant, aircraft_id, csv_bytes, db_session):
     """Identical uploads race past the duplicate check; the unique (operator, sha256) admits one."""
     from app.db import get_sessionmaker
+    from app.fleet.service import RegistrationHistory
     from app.flights.service import read_limits, register_upload
     from app.flights.staging import StagedFile
     from app.flights.tables import Flight, FlightFile
@@ -170,7 +171,7 @@ def test_concurrent_uploads_of_one_file_make_one_flight(settings, tenant, aircra
                 session,
                 tenant.operator_id,
                 aircraft_id,
-                "D-AGLA",
+                RegistrationHistory("D-AGLA"),
                 None,
                 staged,
                 settings.resolved_storage_dir,

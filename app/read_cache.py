@@ -15,10 +15,12 @@ for at most ``read_cache_ttl_s`` (default 1 s) and only under the data version i
   session, a bump lost to a Redis outage) or the clock passing a log-card entry dated ahead shows within the TTL.
 
 Only ``GET`` answers 200 of :data:`CACHED_PATHS` (JSON, not files) are kept, at most ``MAX_ENTRIES`` per process.
+Requests for an answer being computed wait for it: one computation per process, not one per client at each TTL's end.
 """
 
 from __future__ import annotations
 
+import asyncio
 import logging
 import re
 import time
@@ -109,13 +111,14 @@ class ReadCache:
     def __init__(self, app: ASGIApp) -> None:
         self.app = app
         self.answers: OrderedDict[tuple[Any, ...], _Answer] = OrderedDict()
+        #: answers being computed: a request for one waits for it instead of computing it again (at each TTL's
+        #: end every client of a popular view would otherwise compute it at once)
+        self.pending: dict[tuple[Any, ...], asyncio.Future[_Answer | None]] = {}
         self.settings: Settings | None = None
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         settings = get_settings()
-        if (
-            settings is not self.settings
-        ):  # answers depend on the configuration (e.g. bands off): new settings, none kept
+        if settings is not self.settings:  # answers depend on the configuration (bands on or off): none kept across
             self.answers.clear()
             self.settings = settings
         ttl = settings.read_cache_ttl_s
@@ -133,13 +136,31 @@ class ReadCache:
             await self.app(scope, receive, send)
             return
         key = (principal.key_id, version, scope["path"], scope["query_string"])
-        now = time.monotonic()
         answer = self.answers.get(key)
-        if answer is not None and answer.expires > now:
+        if answer is None or answer.expires <= time.monotonic():
+            answer = await asyncio.shield(self.pending[key]) if key in self.pending else None
+        if answer is not None and answer.expires > time.monotonic():
             scope["route"] = answer.route  # the access log and metrics name the route as for a computed answer
             await send({**answer.start, "headers": list(answer.start["headers"])})  # outer layers add headers
             await send({"type": "http.response.body", "body": answer.body})
             return
+        computing = key not in self.pending
+        if computing:
+            self.pending[key] = asyncio.get_running_loop().create_future()
+        answer = None
+        try:
+            answer = await self._compute(scope, receive, send, time.monotonic() + ttl)
+        finally:
+            if computing:
+                self.pending.pop(key).set_result(answer)  # None: the waiters compute their own
+        if answer is not None:
+            self.answers[key] = answer
+            self.answers.move_to_end(key)
+            while len(self.answers) > MAX_ENTRIES:
+                self.answers.popitem(last=False)
+
+    async def _compute(self, scope: Scope, receive: Receive, send: Send, expires: float) -> _Answer | None:
+        """Answer the request, and give the answer to keep (None: not a 200, or too large)."""
         start: Message | None = None
         chunks: list[bytes] = []
         size = 0
@@ -154,8 +175,6 @@ class ReadCache:
             await send(message)
 
         await self.app(scope, receive, keep)
-        if start is not None and start["status"] == 200 and size <= MAX_BODY_BYTES:
-            self.answers[key] = _Answer(now + ttl, scope.get("route"), start, b"".join(chunks))
-            self.answers.move_to_end(key)
-            while len(self.answers) > MAX_ENTRIES:
-                self.answers.popitem(last=False)
+        if start is None or start["status"] != 200 or size > MAX_BODY_BYTES:
+            return None
+        return _Answer(expires, scope.get("route"), start, b"".join(chunks))

@@ -37,7 +37,8 @@ def description(client, tenant, component_id: int) -> str:  # type: ignore[no-un
 
 
 def test_a_repeated_read_is_the_kept_answer_for_at_most_the_ttl(client, tenant, component_id, reconfigure) -> None:  # type: ignore[no-untyped-def]
-    reconfigure(read_cache_ttl_s=0.5)
+    reconfigure(read_cache_ttl_s=3)  # long enough for the next steps on a loaded machine
+    started = time.monotonic()
     first = client.get(f"/v1/components/{component_id}", headers=tenant.headers)
     rename_outside_any_session(component_id, "renamed")
     kept = client.get(f"/v1/components/{component_id}", headers=tenant.headers)
@@ -45,7 +46,7 @@ def test_a_repeated_read_is_the_kept_answer_for_at_most_the_ttl(client, tenant, 
     # outer layers still run: a request id of its own, the route in the access log
     assert kept.headers["X-Request-ID"] != first.headers["X-Request-ID"]
     assert kept.headers.get_list("X-Request-ID") == [kept.headers["X-Request-ID"]]
-    time.sleep(0.6)
+    time.sleep(max(0.0, started + 3.1 - time.monotonic()))
     assert description(client, tenant, component_id) == "renamed"
 
 
@@ -131,3 +132,25 @@ def test_no_answer_is_kept_across_a_change_of_settings(client, tenant, component
     rename_outside_any_session(component_id, "renamed")
     reconfigure(read_cache_ttl_s=60, uncertainty_samples=0)  # answers depend on settings (bands on or off)
     assert description(client, tenant, component_id) == "renamed"
+
+
+def test_concurrent_reads_of_one_view_compute_it_once(client, tenant, component_id, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    from concurrent.futures import ThreadPoolExecutor
+
+    from app.fleet import service
+
+    computed = []
+    get_component = service.get_component
+
+    def slow_get_component(*args):  # type: ignore[no-untyped-def]
+        computed.append(1)
+        time.sleep(0.3)  # every request below arrives while the first is computing
+        return get_component(*args)
+
+    monkeypatch.setattr(service, "get_component", slow_get_component)
+    with ThreadPoolExecutor(5) as pool:
+        answers = list(
+            pool.map(lambda _: client.get(f"/v1/components/{component_id}", headers=tenant.headers), range(5))
+        )
+    assert [a.status_code for a in answers] == [200] * 5 and len({a.content for a in answers}) == 1
+    assert len(computed) == 1

@@ -10,6 +10,7 @@ from sqlalchemy import select
 from sqlalchemy.exc import OperationalError
 
 from app.db import get_sessionmaker
+from app.fleet.service import RegistrationHistory
 from app.flights import service
 from app.flights.staging import StagedFile
 from app.flights.tables import FlightFile
@@ -37,8 +38,8 @@ def test_a_concurrent_upload_of_the_same_file_keeps_its_stored_file(settings, te
 
     def register(session, upload: StagedFile):  # type: ignore[no-untyped-def]
         return service.register_upload(
-            session, tenant.operator_id, aircraft, "D-AGLA", None, upload, settings.resolved_storage_dir,
-            service.read_limits(settings),
+            session, tenant.operator_id, aircraft, RegistrationHistory("D-AGLA"), None, upload,
+            settings.resolved_storage_dir, service.read_limits(settings),
         )  # fmt: skip
 
     b_done, b_result = threading.Event(), []

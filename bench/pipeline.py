@@ -6,7 +6,10 @@
    flights per run first (numba compiles in each process), then the timed batch. Before it, the same
    flights run in this process (no Celery) with every stage of the worker's job timed: CPU of the job's
    thread and wall per flight (decode, observer, damage per component and inside it the fatigue model,
-   loads files, checkpoints, life counters; claim, commit and heartbeats).
+   loads files, streaming state unpack and pack, life counters; claim, commit and heartbeats), and the
+   CPU per flight of every process involved: the uploads (this process), the job's process and the
+   PostgreSQL backends serving each (from ``/proc``, when the server runs on this machine), with the
+   flights per minute two fully busy cores could make at that CPU.
 
 Endpoint latency with a large fleet stored is ``bench/api.py``'s.
 
@@ -260,9 +263,38 @@ PROFILED = (
 )
 
 
+def backend_cpu() -> dict[int, float] | None:
+    """CPU seconds used so far by each PostgreSQL backend serving the bench database (by pid), read from
+    ``/proc``; None on SQLite or when the server's processes are not on this machine."""
+    from app.db import get_engine
+
+    engine = get_engine()
+    if engine.dialect.name != "postgresql":
+        return None
+    with engine.connect() as conn:
+        pids = conn.execute(text("SELECT pid FROM pg_stat_activity WHERE datname = current_database()")).scalars()
+        used = {}
+        for pid in pids.all():
+            try:
+                fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                return None
+            used[pid] = (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")  # utime + stime
+    return used
+
+
+def backend_cpu_since(before: dict[int, float] | None) -> float | None:
+    """CPU seconds the database's backends used since ``before`` (a backend that closed in between is missed)."""
+    after = backend_cpu()
+    if before is None or after is None:
+        return None
+    return sum(cpu - before.get(pid, 0.0) for pid, cpu in after.items())
+
+
 def stage_profile(paths: list[Path], postgres: bool) -> dict:
     """Per-flight time of each stage of the worker's job, run in this process (no Celery) on the uploaded
-    flights in order after two warm-up flights: CPU of the job's thread and wall, ms per flight."""
+    flights in order after two warm-up flights: CPU of the job's thread and wall, ms per flight; and the CPU
+    per flight of the uploads (this process) and of the PostgreSQL backends serving the uploads and the jobs."""
     import importlib
     from dataclasses import replace
 
@@ -278,7 +310,10 @@ def stage_profile(paths: list[Path], postgres: bool) -> dict:
         _, key = api_key()
         with TestClient(create_app()) as client:
             client.headers["X-API-Key"] = key
-            ids = upload(client, install_main_gears(client), paths)  # published; no worker consumes them
+            aircraft = install_main_gears(client)
+            database, cpu = backend_cpu(), time.process_time()
+            ids = upload(client, aircraft, paths)  # published; no worker consumes them
+            upload_cpu, upload_database = time.process_time() - cpu, backend_cpu_since(database)
         sessions = get_sessionmaker()
         with sessions() as session:
             jobs = [flight_job(session, flight_id).id for flight_id in ids]
@@ -302,7 +337,9 @@ def stage_profile(paths: list[Path], postgres: bool) -> dict:
                 setattr(owner, leaf, clock.timed(name, getattr(owner, leaf)))
         try:
             total = clock.timed("job, whole (run_job)", run_job)
+            database, cpu = backend_cpu(), time.process_time()
             outcomes = [total(sessions, steps, job, f"bench-{job}", INPUT_ERRORS) for job in jobs[2:]]
+            job_cpu, job_database = time.process_time() - cpu, backend_cpu_since(database)
         finally:
             for owner, leaf, original in patched:
                 setattr(owner, leaf, original)
@@ -312,6 +349,12 @@ def stage_profile(paths: list[Path], postgres: bool) -> dict:
     order = ["job, whole (run_job)", "job: claim", "job: load inputs", "job: compute (outside a transaction)"]
     order += [name for name, *_ in PROFILED[1:3]] + ["job: record (in the closing transaction)"]
     order += [name for name, *_ in PROFILED[3:]]
+    processes = {
+        "upload (API, this process)": upload_cpu / len(ids),
+        "PostgreSQL for the uploads": None if upload_database is None else upload_database / len(ids),
+        "job (worker process, all threads)": job_cpu / n,
+        "PostgreSQL for the jobs": None if job_database is None else job_database / n,
+    }
     return {
         "flights": n,
         "stages_ms_per_flight": {
@@ -319,6 +362,7 @@ def stage_profile(paths: list[Path], postgres: bool) -> dict:
             for name in order
             if name in clock.cpu
         },
+        "process_cpu_ms_per_flight": {name: None if v is None else 1e3 * v for name, v in processes.items()},
     }
 
 
@@ -342,6 +386,11 @@ def main() -> None:
         print(f"{'stage (ms per flight)':<46} {'cpu':>8} {'wall':>8}")
         for name, ms in profile["stages_ms_per_flight"].items():
             print(f"{name:<46} {ms['cpu']:>8.1f} {ms['wall']:>8.1f}")
+        print(f"\n{'CPU per flight by process (ms)':<46} {'cpu':>8}")
+        for name, ms in profile["process_cpu_ms_per_flight"].items():
+            print(f"{name:<46} {'n/a' if ms is None else f'{ms:.1f}':>8}")
+        known = [ms for ms in profile["process_cpu_ms_per_flight"].values() if ms is not None]
+        print(f"{'all of these':<46} {sum(known):>8.1f}  (2 cores: at most {2 * 60e3 / sum(known):.0f} flights/min)")
 
     if not args.skip_throughput:
         paths = synth_flights(args.flights)

@@ -2,7 +2,8 @@
 
 Dashboards poll the same few views (fleet summary, a gear's fatigue, a log card) from many clients; each answer
 costs several queries and a serialisation, while a repeat costs what ``/health/live`` costs. An answer is kept
-for at most ``read_cache_ttl_s`` (default 1 s) and only under the data version it was computed at:
+for ``read_cache_ttl_s`` (default 1 s; at most twice that while its successor is computed, see below) and only
+under the data version it was computed at:
 
 - the data version is one Redis counter, read in the same round trip as the rate limit
   (:func:`app.throttle.count_request`), and incremented after every database commit that wrote something (a
@@ -12,10 +13,13 @@ for at most ``read_cache_ttl_s`` (default 1 s) and only under the data version i
   is kept per API key (so per tenant and scopes; a key lacking the scope gets its own 403, never kept): tenants
   stay apart, and a revoked key stops at the gate;
 - without a version (Redis unreachable) nothing is cached; a write the version did not record (SQL outside a
-  session, a bump lost to a Redis outage) or the clock passing a log-card entry dated ahead shows within the TTL.
+  session, a bump lost to a Redis outage) or the clock passing a log-card entry dated ahead shows within twice the
+  TTL.
 
 Only ``GET`` answers 200 of :data:`CACHED_PATHS` (JSON, not files) are kept, at most ``MAX_ENTRIES`` per process.
-Requests for an answer being computed wait for it: one computation per process, not one per client at each TTL's end.
+Requests for an answer being computed wait for it: one computation per process, not one per client at each TTL's end;
+while it is computed, the answer it replaces (same data version) is served for at most one more TTL, so only the
+request that computes waits.
 """
 
 from __future__ import annotations
@@ -137,9 +141,13 @@ class ReadCache:
             return
         key = (principal.key_id, version, scope["path"], scope["query_string"])
         answer = self.answers.get(key)
-        if answer is None or answer.expires <= time.monotonic():
-            answer = await asyncio.shield(self.pending[key]) if key in self.pending else None
-        if answer is not None and answer.expires > time.monotonic():
+        now = time.monotonic()
+        if answer is not None and answer.expires <= now:
+            # past its TTL: served for one more TTL while another request computes its successor, else computed
+            answer = answer if key in self.pending and answer.expires + ttl > now else None
+        if answer is None and key in self.pending:
+            answer = await asyncio.shield(self.pending[key])
+        if answer is not None and answer.expires + ttl > time.monotonic():
             scope["route"] = answer.route  # the access log and metrics name the route as for a computed answer
             await send({**answer.start, "headers": list(answer.start["headers"])})  # outer layers add headers
             await send({"type": "http.response.body", "body": answer.body})

@@ -154,3 +154,34 @@ def test_concurrent_reads_of_one_view_compute_it_once(client, tenant, component_
         )
     assert [a.status_code for a in answers] == [200] * 5 and len({a.content for a in answers}) == 1
     assert len(computed) == 1
+
+
+def test_past_its_ttl_the_answer_is_served_while_its_successor_is_computed(  # type: ignore[no-untyped-def]
+    client, tenant, component_id, reconfigure, monkeypatch
+) -> None:
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    from app.fleet import service
+
+    reconfigure(read_cache_ttl_s=3)
+    started = time.monotonic()
+    assert description(client, tenant, component_id) == ""
+    rename_outside_any_session(component_id, "renamed")
+    time.sleep(max(0.0, started + 3.1 - time.monotonic()))
+    release = threading.Event()
+    get_component = service.get_component
+
+    def held_get_component(*args):  # type: ignore[no-untyped-def]
+        release.wait(10)
+        return get_component(*args)
+
+    monkeypatch.setattr(service, "get_component", held_get_component)
+    with ThreadPoolExecutor(1) as pool:
+        successor = pool.submit(description, client, tenant, component_id)  # computes, held
+        time.sleep(0.5)
+        assert not successor.done()
+        assert description(client, tenant, component_id) == ""  # the expired answer, not waiting for the successor
+        release.set()
+        assert successor.result(10) == "renamed"
+    assert description(client, tenant, component_id) == "renamed"

@@ -194,7 +194,7 @@ def sync_component(
             if blob is None:
                 raise RuntimeError(f"checkpoint {start - 1} of component {component_id} vanished")
             state, closed = unpack_streaming_state(blob)
-    if start < len(existing):
+    if existing and existing[-1].sequence >= start:  # rows to replace (existing is in sequence order)
         session.execute(
             delete(contribution).where(
                 contribution.component_id == component_id,

@@ -2,7 +2,9 @@
 
 Run: ``.venv/bin/python bench/observer_accuracy.py [scenarios] [processes] [conditions]`` from the repository
 root (default 52 scenarios, 2 processes, all conditions; ``conditions``: comma-separated words, the conditions
-whose name contains one are run). Prints tables and writes ``bench/results/observer_accuracy.json``.
+whose name contains one are run; ``--seed N``: another scenario set, disjoint from the study's, e.g. to measure
+the observer's own error that the uncertainty specification then states; ``--specification PATH``: another
+uncertainty specification). Prints tables and writes ``bench/results/observer_accuracy*.json``.
 
 Truth: the base model (``models.gear.simulate_touchdown``) of scenarios drawn with
 ``models.synth.draw_scenarios`` (seed :data:`SEED`, which no test uses; the four kinds in turn), recorded
@@ -58,7 +60,9 @@ from models.synth import draw_scenarios, load_sensor_suite  # noqa: E402
 from models.synth.dataset import record_flight  # noqa: E402
 
 #: scenario seed of the study (tests use hand-built scenarios, never this seed)
-SEED = 20_261_215
+STUDY_SEED = 20_261_215
+#: the seed in force (``--seed``; another gives a disjoint scenario set, e.g. to measure what the study then checks)
+SEED = STUDY_SEED
 #: first-impact window after a gear's first tyre contact, s
 IMPACT_WINDOW = 0.5
 #: the observer's uncertainty specification; truth parameters per scenario drawn from it with seed
@@ -108,8 +112,9 @@ CONDITIONS: dict[str, tuple[float, str, bool, dict, dict, dict]] = {
     "truth 0.1 ms, observer 0.5 ms": (200.0, "none", False, {}, {}, {"time_step": 1e-4}),
     "truth 0.1 ms, observer 0.25 ms": (200.0, "none", False, {"time_step": 2.5e-4}, {}, {"time_step": 1e-4}),
     # truth parameters drawn from the uncertainty specification (one parameter, then all), observer nominal
-    **{f"drawn {p}": (200.0, "none", False, {}, {}, {"drawn": [p]}) for p in UNCERTAINTY.parameters},
-    MC_CONDITION: (200.0, "none", False, {"monte_carlo": MC_SAMPLES}, {}, {"drawn": UNCERTAINTY.parameters}),
+    # (the observer's own error, "error_of": "observer", is no property of the truth: drawn by the bands only)
+    **{f"drawn {p}": (200.0, "none", False, {}, {}, {"drawn": [p]}) for p in UNCERTAINTY.truth_parameters},
+    MC_CONDITION: (200.0, "none", False, {"monte_carlo": MC_SAMPLES}, {}, {"drawn": UNCERTAINTY.truth_parameters}),
 }
 METRICS = ("first_impact_peak", "record_peak", "nrms")
 
@@ -432,6 +437,7 @@ def print_tables(summary: dict) -> None:
 
 
 def main() -> None:
+    global SEED, UNCERTAINTY  # read by the scenario runs (forked processes inherit them)
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument(
         "scenarios", nargs="?", type=int, default=52, help="Table 1 scenarios, the kinds in turn (default %(default)s)"
@@ -442,7 +448,17 @@ def main() -> None:
     parser.add_argument(
         "conditions", nargs="?", help="comma-separated words: only the conditions whose name contains one (default all)"
     )
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=SEED,
+        help="scenario seed (default %(default)s: the study's; another gives a disjoint set)",
+    )
+    parser.add_argument("--specification", type=Path, help="uncertainty specification JSON (default: the shipped one)")
     args = parser.parse_args()
+    SEED = args.seed
+    if args.specification is not None:
+        UNCERTAINTY = load_uncertainty_specification(args.specification)
     count, processes = args.scenarios, args.processes
     if args.conditions is not None:
         wanted = args.conditions.split(",")
@@ -457,16 +473,26 @@ def main() -> None:
     else:
         results = [run_scenario(job) for job in jobs]
     summary = summarise(results)
-    print(f"{count} scenarios (seed {SEED}), {len(CONDITIONS)} conditions, {time.time() - start:.0f} s wall")
+    print(
+        f"{count} scenarios (seed {SEED}), {len(CONDITIONS)} conditions, uncertainty {UNCERTAINTY.name} "
+        f"v{UNCERTAINTY.version}, {time.time() - start:.0f} s wall, load average {os.getloadavg()[0]:.1f}"
+    )
     print_tables(summary)
     out = ROOT / "bench" / "results"
     out.mkdir(parents=True, exist_ok=True)
-    document = {"seed": SEED, "scenarios": count, "summary": summary, "results": results}
-    path = out / (
-        "observer_accuracy.json"
-        if args.conditions is None
-        else f"observer_accuracy_{args.conditions.replace(',', '_')}.json"
-    )
+    document = {
+        "seed": SEED,
+        "specification": f"{UNCERTAINTY.name} v{UNCERTAINTY.version}",
+        "scenarios": count,
+        "summary": summary,
+        "results": results,
+    }
+    stem = "observer_accuracy" if args.conditions is None else f"observer_accuracy_{args.conditions.replace(',', '_')}"
+    if args.seed != STUDY_SEED:
+        stem += f"_seed{args.seed}"
+    if args.specification is not None:
+        stem += f"_{args.specification.stem}"
+    path = out / f"{stem}.json"
     path.write_text(json.dumps(document, indent=1, default=float))
     print(f"\nwrote {path}")
 

@@ -1,9 +1,14 @@
 """Monte Carlo over parameter uncertainty: P5/P50/P95 bands of the observed loads (issue 9, beyond the paper).
 
-The uncertainty specification (``data/uncertainty_v1.json``, :func:`load_uncertainty_specification`) gives,
+The uncertainty specification (``data/uncertainty_v2.json``, :func:`load_uncertainty_specification`) gives,
 per parameter, the range of the true value's deviation from what the observer assumes: gear flexibility,
 strut gas temperature, spring and damping laws, tyre friction, stiffness and damping, accelerometer
-position, channel biases, gross weight and CG. :func:`observe_uncertainty` observes a flight once with the
+position, channel biases, gross weight and CG; and the observer's own structural error per load component
+(``observer_error``, ``"error_of": "observer"``: measured against the base model with every parameter exact),
+a factor on each sample's observed loads (:meth:`ParameterSample.with_observer_error`). Version 1
+(``data/uncertainty_v1.json``) had only the parameters: its bands held the true Mz peak and damage in fewer
+than 90 % of the study's landings, the observer's own error being outside them (models/observer/README.md).
+:func:`observe_uncertainty` observes a flight once with the
 nominal parameters and once per drawn :class:`ParameterSample`; the QAR channels are decoded and checked
 once and reused by every sample (per sample only the gear forces, the Pinocchio model for that mass/CG,
 ~4 ms, and the recorded motion are rebuilt, against ~0.25 s for the re-simulation itself).
@@ -41,9 +46,9 @@ from models.gear.definition import GearDefinition, GearParameters
 from models.observer.channels import read_channels
 from models.observer.definition import DATA_DIR, AircraftDefinition
 from models.observer.observation import check_options, observe_channels
-from models.observer.result import ObservedLanding, ObservedLoads, ObserverError, ObserverOptions
+from models.observer.result import GearLoads, ObservedLanding, ObservedLoads, ObserverError, ObserverOptions
 
-DEFAULT_UNCERTAINTY = DATA_DIR / "uncertainty_v1.json"
+DEFAULT_UNCERTAINTY = DATA_DIR / "uncertainty_v2.json"
 FORMAT = "gearlife-observer-uncertainty"
 #: nominal coverage of a prediction band (P5 to P95)
 BAND_COVERAGE = 0.9
@@ -51,6 +56,8 @@ BAND_COVERAGE = 0.9
 AXES = ("x", "y", "z")
 #: axle-load components, in the column order of ``axle_load``
 LOAD_COMPONENTS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+#: the parameter of the observer's own structural error, per load component (a factor on the observed loads)
+OBSERVER_ERROR = "observer_error"
 
 
 @dataclass(frozen=True)
@@ -80,6 +87,12 @@ class UncertaintySpecification:
         """Parameter names, in file order."""
         return list(dict.fromkeys(v.parameter for v in self.values))
 
+    @property
+    def truth_parameters(self) -> list[str]:
+        """The parameters of the aircraft and its records (not the observer's own error: ``"error_of"``)."""
+        entries = self.document.get("parameters", {})
+        return [p for p in self.parameters if entries.get(p, {}).get("error_of") != "observer"]
+
     def only(self, *parameters: str) -> UncertaintySpecification:
         """The specification restricted to ``parameters`` (single-parameter studies)."""
         unknown = set(parameters) - set(self.parameters)
@@ -108,6 +121,11 @@ def uncertainty_specification_from_dict(document: dict[str, Any]) -> Uncertainty
             raise ObserverError(f"uncertainty specification: {name}.kind must be 'scale' or 'offset'")
         if "channels" in entry:
             components = {c: (r["low"], r["high"], r["unit"]) for c, r in entry["channels"].items()}
+        elif "components" in entry:  # per axle-load component
+            unknown = set(entry["components"]) - set(LOAD_COMPONENTS)
+            if unknown:
+                raise ObserverError(f"uncertainty specification: {name}: unknown load component(s) {sorted(unknown)}")
+            components = {c: (r["low"], r["high"], r.get("unit", "")) for c, r in entry["components"].items()}
         elif entry.get("axes") == 3:
             components = {a: (entry["low"], entry["high"], entry.get("unit", "")) for a in AXES}
         else:
@@ -213,6 +231,25 @@ class ParameterSample:
         return dataclasses.replace(
             nominal, ambient_temperature=nominal.ambient_temperature + self.offset("strut_temperature")
         )
+
+    def with_observer_error(self, observed: ObservedLoads) -> ObservedLoads:
+        """``observed`` with each gear's loads (axle frame and body axes) and peaks times this sample's
+        ``observer_error`` factor of each load component (unchanged without one)."""
+        factors = np.array([self.scale(f"{OBSERVER_ERROR}.{c}") for c in LOAD_COMPONENTS])
+        if np.all(factors == 1.0):
+            return observed
+
+        def scaled(gear: GearLoads) -> GearLoads:
+            peaks = {c: (value * factors[LOAD_COMPONENTS.index(c)], t) for c, (value, t) in gear.peaks.items()}
+            return dataclasses.replace(
+                gear, axle_load=gear.axle_load * factors, axle_load_body=gear.axle_load_body * factors, peaks=peaks
+            )
+
+        landings = [
+            dataclasses.replace(landing, gears={p: scaled(g) for p, g in landing.gears.items()})
+            for landing in observed.landings
+        ]
+        return dataclasses.replace(observed, landings=landings)
 
     def channel_biases(self, units: dict[str, str]) -> dict[str, float]:
         """Channel name -> bias in SI for the recorded channels (``units``: name -> the spec's unit)."""
@@ -356,15 +393,14 @@ def observe_uncertainty(
     start = time.process_time()
     for sample in samples:
         try:
-            observations.append(
-                observe_channels(
-                    channels.with_offsets(sample.channel_biases(units)),
-                    sample.aircraft(aircraft),
-                    sample.options(options),
-                    sample.scale("gross_weight"),
-                    sample.offset("center_of_gravity"),
-                )
+            observed = observe_channels(
+                channels.with_offsets(sample.channel_biases(units)),
+                sample.aircraft(aircraft),
+                sample.options(options),
+                sample.scale("gross_weight"),
+                sample.offset("center_of_gravity"),
             )
+            observations.append(sample.with_observer_error(observed))
         except ObserverError:
             observations.append(None)
     label = f"{specification.name} v{specification.version}"

@@ -15,7 +15,9 @@ import pytest
 from models.gear import LandingScenario, load_gear_definition, simulate_touchdown
 from models.observer import ObserverError, ObserverOptions, load_aircraft_definition
 from models.observer.channels import read_channels
+from models.observer.result import GearLoads, ObservedLanding, ObservedLoads
 from models.observer.uncertainty import (
+    LOAD_COMPONENTS,
     ParameterSample,
     band_coverage,
     damage_ratio_band,
@@ -46,7 +48,10 @@ def test_specification_lists_every_parameter_of_issue_9(spec):
         "sensor_offsets",
         "gross_weight",
         "center_of_gravity",
+        "observer_error",
     }
+    assert "observer_error" not in spec.truth_parameters and len(spec.truth_parameters) == len(spec.parameters) - 1
+    assert [v.key for v in spec.only("observer_error").values] == [f"observer_error.{c}" for c in LOAD_COMPONENTS]
     assert [v.key for v in spec.only("imu_position").values] == ["imu_position.x", "imu_position.y", "imu_position.z"]
     with pytest.raises(ObserverError, match="unknown parameter"):
         spec.only("wing_flex")
@@ -111,6 +116,28 @@ def test_damage_ratio_band_is_the_order_statistic_of_per_sample_sums():
     assert np.isnan(damage_ratio_band(np.zeros(0), np.zeros((0, 3)))[0].p50)
     with pytest.raises(ValueError, match="shape"):
         damage_ratio_band(nominal, samples[0])
+
+
+def test_observer_error_scales_each_load_component_of_a_sample():
+    loads = np.arange(1.0, 13.0).reshape(2, 6)
+    gear = GearLoads("MLG-L", np.array([0.0, 0.1]), loads, -loads, {"Fz": (9.0, 0.1), "Mz": (12.0, 0.1)})
+    landing = ObservedLanding(1.0, False, {"MLG-L": gear}, 1.5, 1.2, 60_000.0, 0.9)
+    observed = ObservedLoads([landing], [], {}, "v", "sha")
+    sample = ParameterSample({"observer_error.Fz": 1.1, "observer_error.Mz": 0.5})
+    scaled = sample.with_observer_error(observed).landings[0].gears["MLG-L"]
+    factors = np.array([1.0, 1.0, 1.1, 1.0, 1.0, 0.5])
+    np.testing.assert_array_equal(scaled.axle_load, loads * factors)
+    np.testing.assert_array_equal(scaled.axle_load_body, -loads * factors)
+    assert scaled.peaks == {"Fz": (9.0 * 1.1, 0.1), "Mz": (6.0, 0.1)}
+    assert ParameterSample({"tyre_friction": 0.9}).with_observer_error(observed) is observed
+    with pytest.raises(ObserverError, match="load component"):
+        uncertainty_specification_from_dict(
+            {
+                "format": "gearlife-observer-uncertainty",
+                "format_version": 1,
+                "parameters": {"observer_error": {"kind": "scale", "components": {"Fq": {"low": 1, "high": 1}}}},
+            }
+        )
 
 
 def test_channel_biases_are_removed_in_si(spec):

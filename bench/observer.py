@@ -85,7 +85,11 @@ def main() -> None:
                         "ratio": observer_cpu / base_cpu,
                     }
                 )
-    print(f"{OBSERVER_VERSION}, {platform.processor() or platform.machine()}, min of {repeats} runs, 1 core")
+    load = os.getloadavg()
+    print(
+        f"{OBSERVER_VERSION}, {platform.processor() or platform.machine()}, min of {repeats} runs, 1 core; "
+        f"load average {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} (1 / 5 / 15 min) at the end"
+    )
     print(
         f"{'kind':10s}{'rate':>6s}  {'observer':22s}{'sim s':>7s}{'base CPU s':>12s}{'observer CPU s':>16s}{'ratio':>7s}  target {TARGET} s"
     )
@@ -104,7 +108,8 @@ def main() -> None:
     )
     out = ROOT / "bench" / "results"
     out.mkdir(parents=True, exist_ok=True)
-    (out / "observer.json").write_text(json.dumps({"observer_version": OBSERVER_VERSION, "rows": rows}, indent=1))
+    document = {"observer_version": OBSERVER_VERSION, "load_average": load, "rows": rows}
+    (out / "observer.json").write_text(json.dumps(document, indent=1))
     print(f"wrote {out / 'observer.json'}")
 
 

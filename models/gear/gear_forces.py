@@ -275,6 +275,13 @@ class GearForces:
         it gets the steady (unlagged) Fiala forces."""
         self._pending_step = time_step
 
+    def reset_tyre_relaxation(self) -> None:
+        """Tyre relaxation states as built (steady tyres until the next :meth:`advance`), so a new simulation
+        with this object does not start with the last one's lagged tyre forces."""
+        self.force_lag[:] = 0.0
+        self._lag_input[:] = 0.0
+        self._pending_step = -1.0
+
     def implicit_strut_damping(self, time_step: float) -> None:
         """Make the strut damping of the following evaluations linearly implicit for steps of ``time_step`` s
         (0: off, the model's armature cleared).

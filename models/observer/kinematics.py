@@ -152,6 +152,11 @@ class RecordedMotion:
         attitude = [Series(n, t, angles[:, k], rate) for k, n in enumerate(names_[:3])]
         return attitude, [Series(n, t, body[:, k], rate) for k, n in enumerate(BODY_RATES)]
 
+    def heading(self, t: float) -> float:
+        """Heading at record time ``t``, rad, from the fused attitude: the world x axis of a run (the recorded
+        channel's noise, 0.05 deg, turned the world frame between runs and so the estimated crab)."""
+        return float(self.attitude_series[2].at(t))
+
     def attitude(self, t: np.ndarray, heading_reference: float) -> np.ndarray:
         """Quaternions W<-B (n, 4) at record instants ``t``; world x along ``heading_reference`` rad."""
         roll, pitch, heading = (s.at(t) for s in self.attitude_series)

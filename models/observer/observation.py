@@ -40,11 +40,16 @@ from models.synth.sensors import radio_altimeter_zero_height
 SPIN_UP_SEARCH = 1.5
 #: first contact guessed this long before the recorded alignment event, s (refined once from the free phase)
 CONTACT_LEAD = 0.03
-#: lateral-velocity estimate: side forces compared from/to this long after contact, s (lateral control faded)
-SIDE_FORCE_WINDOW = (0.3, 0.6)
+#: lateral-velocity estimate: side forces compared from/to this long after contact, s (lateral control faded);
+#: observer-1.5 to 1.0 s (was 0.6): the fit averages over more of the aliased gear sway and recorder noise
+#: (12 worst-case scenarios: 20 Hz Fy impact P95 31.6 -> 13.1 %, 50 Hz white noise 14.6 -> 11.1 %, ideal
+#: 5.7 -> 3.6 %; to 1.2 s, Fx at 200 Hz degraded, 1.5 s broke rebounds)
+SIDE_FORCE_WINDOW = (0.3, 1.0)
 #: lateral-velocity estimate: Newton iterations (trial runs) at most, and the correction that ends them, m/s
-SIDE_FORCE_ITERATIONS = 2
-SIDE_FORCE_TOLERANCE = 0.01
+#: (observer-1.5: 3 and 0.05, were 2 and 0.01: the second correction is up to 0.8 m/s on side loads, whose Fx
+#: impact P95 the 1.0 s window raised 1.77 -> 2.27 % with two runs, 1.47 % with a third; 8 side-load scenarios)
+SIDE_FORCE_ITERATIONS = 3
+SIDE_FORCE_TOLERANCE = 0.05
 #: spin-up alignment: simulated wheel speeds kept this long past the threshold event, s; contact searched
 #: within this shift of the threshold-based estimate, s; passes (free phase from the new contact) at most
 SPIN_UP_HISTORY = 0.15
@@ -215,7 +220,7 @@ def _radio_altitude_contact(
         motion,
         fused,
         channels[names.ALTITUDE_RADIO],
-        float(channels[names.HEADING].at(guess)),
+        motion.heading(guess),
         antenna - (aircraft.imu_position - model.imu_offset),
         model.extended_wheel_centres(),
         model.main_radius,
@@ -270,7 +275,7 @@ def _observe_landing(
         contact: float, lateral_velocity: float, spin_up: float = 0.0
     ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, float, LoadHistory, np.ndarray]:
         """Free phase from the recorded state at ``contact`` s with a world lateral CG velocity, m/s."""
-        heading = float(channels[names.HEADING].at(contact))
+        heading = motion.heading(contact)
         quaternion = motion.attitude(np.array([contact]), heading)[0]
         velocity = motion.cg_velocity_world(contact, quaternion) if fused is None else fused.at(contact)
         velocity = velocity + np.array([0.0, lateral_velocity, 0.0])
@@ -304,7 +309,7 @@ def _observe_landing(
     def fuse(contact: float) -> CgVelocity | None:
         if options.kinematics != "fused":
             return None
-        heading = float(channels[names.HEADING].at(contact))
+        heading = motion.heading(contact)
         end = min(contact + options.landing_duration, landing_end)
         return motion.fused_cg_velocity(max(record_start, contact - APPROACH_BASELINE), end, contact, heading)
 

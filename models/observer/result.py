@@ -12,8 +12,11 @@ from models.gear.result import AXLE_LOAD_COMPONENTS
 #: bump when the result changes for the same input (loads, or loads becoming an ObserverError): an
 #: observation stored under another version is not reused. 1.1: an implausible touchdown gross weight
 #: or CG is an ObserverError (1.0 turned it into loads). 1.2: angular acceleration low-passed at 20 Hz.
-#: 1.3: prescribed phase by velocity Verlet with linearly implicit strut damping (as models.gear)
-OBSERVER_VERSION = "observer-1.4"
+#: 1.3: prescribed phase by velocity Verlet with linearly implicit strut damping (as models.gear). 1.4: at 1 ms.
+#: 1.5: free phase by velocity Verlet too, tyre relaxation reset per run; lateral-velocity fit window 0.3-1.0 s
+#: (was 0.6), up to 3 Newton trial runs (were 2) stopping below 0.05 m/s; world x axis from the fused heading
+#: (was the noisy channel); gear mass matrix reused while the gear coordinates move less than 1 mm / 1 mrad
+OBSERVER_VERSION = "observer-1.5"
 
 
 class ObserverError(ValueError):
@@ -25,9 +28,10 @@ class ObserverOptions:
     """Observer settings; the defaults give the converged, recommended result.
 
     - ``output_rate`` Hz of the returned load series (the simulation runs at ``1 / time_step``).
-    - ``time_step`` s: free phase semi-implicit Euler, prescribed phase velocity Verlet on the gear coordinates
-      with linearly implicit strut damping (``models.gear.dynamics``); at most 1 ms. observer-1.4 runs at 1 ms:
-      against the base model (52 scenarios) Fx/Fz impact P95 1.37 / 0.50 % and damage ratio median 1.019,
+    - ``time_step`` s: velocity Verlet with linearly implicit strut damping (``models.gear.dynamics``), in the
+      prescribed phase on the gear coordinates only, in the free phase since observer-1.5; at most 1 ms.
+      observer-1.4 runs at 1 ms: against the base model (52 scenarios) Fx/Fz impact P95 1.37 / 0.50 % and
+      damage ratio median 1.019,
       at 0.5 ms 1.40 / 0.45 % and 1.048, at 0.25 ms the same floor, for 0.63x the CPU of 0.5 ms
       (tests/models/observer/test_accuracy.py checks Fx, Fz within 0.5 % of a quarter step).
     - ``landing_duration`` s simulated from each landing's first contact (clipped to the record).

@@ -4,7 +4,9 @@
    rates and speeds at the estimated contact, struts extended and wheels at rest, and moves under the
    gear forces and the recorded pre-contact aerodynamic force until the alignment event (a main wheel
    passes ``wheel_speed_threshold``, or a strut passes the squat-switch stroke when no wheel speed is
-   recorded). The recorded time of that event fixes the contact time on the record.
+   recorded). The recorded time of that event fixes the contact time on the record. All coordinates, by
+   velocity Verlet with linearly implicit strut damping, as ``models.gear.dynamics.integrate`` (observer-1.5;
+   was semi-implicit Euler), the tyre relaxation states reset at the start of each run.
 2. Prescribed phase: from the event on, the airframe follows the record: attitude from the recorded
    angles, body rates and their derivatives, and the CG acceleration from the IMU specific force
    integrated (semi-implicit Euler) from the free phase's state. Only the gear coordinates are solved, by
@@ -12,7 +14,8 @@
    (observer-1.3; at 1 ms since observer-1.4; semi-implicit Euler, first order, overstated the damage ~30 %
    against the converged base model):
    ``M_gg a_g = tau_g - (M_gb a_b + h_g - J_g^T f_ext)``, the bracket from ``rnea`` with the gear
-   accelerations zero, ``M_gg`` from ``crba``.
+   accelerations zero, ``M_gg`` from ``crba`` (reused while the gear coordinates, wheel angles aside, move
+   less than :data:`MASS_MATRIX_TOLERANCE`).
 
 Axle loads are ``-data.f[axle joint]`` after ``rnea`` at the full acceleration, as in the base model,
 recorded at the output rate only.
@@ -42,6 +45,9 @@ from models.observer.result import ObserverError, ObserverOptions
 CORNERING_PERTURBATION = 1e-4
 #: longest free phase before the alignment event must have happened, s
 MAX_FREE_PHASE = 0.5
+#: the gear block of the mass matrix is recomputed once a gear coordinate (wheel angles aside) moved this
+#: far since the last ``crba``, m or rad (1 mm of stroke changes it by ~1e-3 relative)
+MASS_MATRIX_TOLERANCE = 1e-3
 
 
 @dataclass
@@ -87,15 +93,19 @@ class _Recorder:
         self.count = 0
 
     def __call__(self, t: float, recorded_side_force: float = np.nan) -> None:
-        """Store the loads from ``data.f`` and the frames of the last ``rnea`` at simulation time ``t``."""
+        """Store the loads from ``data.f`` and the frames of the last ``rnea`` at simulation time ``t``; with
+        ``lateral`` (a trial run of the lateral-velocity estimate) only the side-force terms, the loads NaN."""
         m, i = self.model, self.count
-        self.wrench[i] = m.joint_wrenches[m.axle_joints]
-        self.frames[i] = m.placements[m.frame_joints]
         if self.lateral:
+            self.wrench[i] = np.nan
+            self.frames[i] = m.placements[m.frame_joints]
             forces = m.gear_forces
             self.side_force[i] = forces.contact_force[1].sum()
             self.cornering[i] = m.cornering(forces)
             self.recorded_side_force[i] = recorded_side_force
+        else:
+            self.wrench[i] = m.joint_wrenches[m.axle_joints]
+            self.frames[i] = m.placements[m.frame_joints]
         self.time[i] = t
         self.count += 1
 
@@ -167,6 +177,12 @@ class ObserverModel:
         self.extended = {name: extended_stroke(self.gear_forces, name) for name in gears}
         self.tyre_table = kernels.tyre_table(self.gear_forces.tyres)
         self._cholesky = np.zeros((self.model.nv - 6, self.model.nv - 6))
+        wheel_q = {
+            self.model.joints[j].idx_q + k for _, _, j in self.gear_model.wheels for k in range(self.model.joints[j].nq)
+        }
+        self.shape_q = np.array([k for k in range(7, self.model.nq) if k not in wheel_q])
+        self._mass: np.ndarray | None = None
+        self._mass_q = np.zeros(self.shape_q.size)
         self.gear_blocks = gear_blocks(self.model, self.base_joint)
         self.imu_offset = aircraft.imu_position - aircraft.gear.cg_from_datum(cg_mac)
         self.main_radius = aircraft.gear.main_gears[MAIN_GEAR_POSITIONS[0]].tyre.unloaded_radius
@@ -214,7 +230,9 @@ class ObserverModel:
         event: Callable[[np.ndarray, np.ndarray], bool],
         spin_up: float = 0.0,
     ) -> tuple[np.ndarray, np.ndarray, float, LoadHistory, np.ndarray]:
-        """Integrate under gear forces and a constant body-axis force at the CG until ``event(q, v)``.
+        """Integrate under gear forces and a constant body-axis force at the CG until ``event(q, v)``, by
+        velocity Verlet with linearly implicit strut damping as :func:`models.gear.dynamics.integrate`
+        (observer-1.5; was semi-implicit Euler).
 
         Returns the state at the event, its simulation time, the loads recorded on the way and the
         main-gear wheel speeds (steps, 1 + wheels): time s and rad/s per step, continued ``spin_up`` s
@@ -233,22 +251,30 @@ class ObserverModel:
         recorder = _Recorder(self, steps // stride + 2, lateral=False)
         wheels = np.zeros((steps + extra + 1, 1 + self.main_wheel_v.size))
         found = None
-        for i in range(steps + extra):
-            wheels[i, 0], wheels[i, 1:] = i * h, v[self.main_wheel_v]
-            if found is None and event(q, v):
-                found = (q.copy(), v.copy(), i * h, recorder.history(), i)
-                if extra == 0:
+        forces = self.gear_forces
+        forces.reset_tyre_relaxation()  # a new run: not the last run's tyre forces (observer-1.4 kept them)
+        a = dynamics.acceleration(q, v, 0.0)
+        forces.implicit_strut_damping(h)
+        try:
+            for i in range(steps + extra):
+                wheels[i, 0], wheels[i, 1:] = i * h, v[self.main_wheel_v]
+                if found is None and event(q, v):
+                    found = (q.copy(), v.copy(), i * h, recorder.history(), i)
+                    if extra == 0:
+                        break
+                if found is not None and i >= found[4] + extra:
                     break
-            if found is not None and i >= found[4] + extra:
-                break
-            if i > 0:
-                self.gear_forces.advance(h)  # tyre relaxation state to this step (models.gear v1.2)
-            a = dynamics.acceleration(q, v, i * h)
-            if found is None and i % stride == 0:
-                pin.rnea(self.model, self.data, q, v, a, self.gear_forces.fext)
-                recorder(i * h)
-            v = v + h * a
-            q = pin.integrate(self.model, q, h * v)
+                if found is None and i % stride == 0:
+                    pin.rnea(self.model, self.data, q, v, a, forces.fext)
+                    recorder(i * h)
+                half = v + 0.5 * h * a
+                q = pin.integrate(self.model, q, h * half)
+                forces.advance(h)  # tyre relaxation state to the next step (models.gear v1.2)
+                forces.previous_acceleration[:] = a
+                a = dynamics.acceleration(q, half + 0.5 * h * a, (i + 1) * h)
+                v = half + 0.5 * h * a
+        finally:
+            forces.implicit_strut_damping(0.0)
         if found is None:
             raise ObserverError(f"no main-gear contact within {MAX_FREE_PHASE} s of the estimated touchdown")
         q, v, time, history, _ = found
@@ -274,7 +300,8 @@ class ObserverModel:
         """Gear coordinates under the recorded airframe motion from simulation time ``start`` s for
         ``duration`` s; record time = simulation time + ``record_offset``. With ``velocity`` (fused
         kinematics) the CG velocity follows it, plus the lateral velocity the state (q, v) has beyond it;
-        ``lateral`` records the side-force terms of the lateral-velocity estimate."""
+        ``lateral``: a trial run of the lateral-velocity estimate, recording its side-force terms instead of the
+        axle loads (NaN)."""
         model, data, fext = self.model, self.data, self.gear_forces.fext
         h, stride = self.options.time_step, self.output_stride
         n = max(int(duration / h), 1)
@@ -285,6 +312,7 @@ class ObserverModel:
         recorder = _Recorder(self, n // stride + 1, lateral)
         forces = self.gear_forces
         forces.implicit_strut_damping(h)
+        self._mass = None
         try:
             for i in range(n):
                 _prescribed_step(q, v, a, half, h, base_q, base_v, base_a, i)
@@ -294,13 +322,15 @@ class ObserverModel:
                 if i > 0:
                     v[6:] = half[6:] + 0.5 * h * a[6:]
                 if i % stride == 0:
-                    pin.rnea(model, data, q, v, a, fext)
+                    if not lateral:
+                        pin.rnea(model, data, q, v, a, fext)
                     recorder(start + i * h, side[i])
         finally:
             forces.implicit_strut_damping(0.0)
         history = recorder.history()
-        if not np.isfinite(history.axle_load).all():
-            first = history.time[~np.isfinite(history.axle_load).all(axis=(0, 2))][0] + record_offset
+        finite = np.isfinite(history.side_force) if lateral else np.isfinite(history.axle_load).all(axis=(0, 2))
+        if not finite.all():
+            first = history.time[~finite][0] + record_offset
             raise ObserverError(f"gear simulation diverged at {first:.2f} s (recorded motion not physical there)")
         return history
 
@@ -311,7 +341,17 @@ class ObserverModel:
         tau, fext = self.gear_forces.evaluate(q, v)
         a[6:] = 0.0
         bias = pin.rnea(model, data, q, v, a, fext)
-        _solve_gear_accelerations(pin.crba(model, data, q), self.gear_blocks, tau, bias, a, self._cholesky)
+        _solve_gear_accelerations(self.gear_mass_matrix(q), self.gear_blocks, tau, bias, a, self._cholesky)
+
+    def gear_mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """Joint-space inertia matrix at ``q`` (``crba``; its gear block is what the solve reads), reused while
+        no gear coordinate but the wheel angles (axisymmetric wheels) moved more than
+        :data:`MASS_MATRIX_TOLERANCE` since it was computed: ``M_gg`` does not depend on the base's pose (speed)."""
+        shape = q[self.shape_q]
+        if self._mass is None or np.abs(shape - self._mass_q).max() > MASS_MATRIX_TOLERANCE:
+            self._mass = pin.crba(self.model, self.data, q).copy()
+            self._mass_q = shape
+        return self._mass
 
     def base_trajectory(
         self,

@@ -8,8 +8,10 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from models.flight_data import parameters as names
+from models.gear import GearDynamics
+from models.gear.dynamics import integrate
 from models.gear.kinematics import rotation_from_euler, rotation_from_quaternion
-from models.observer import ObserverOptions, load_aircraft_definition
+from models.observer import ObserverOptions, load_aircraft_definition, simulation
 from models.observer.channels import FlightChannels, Series
 from models.observer.kinematics import RecordedMotion, body_rates_from_euler, quaternion_from_euler
 from models.observer.simulation import ObserverModel, _Recorder
@@ -122,3 +124,80 @@ def test_recorder_reads_axle_wrenches_and_frames_from_pinocchio_data(observer_mo
     for k, joint in enumerate(m.axle_joints.tolist()):
         np.testing.assert_allclose(history.axle_load[k, 0], -m.data.f[joint].vector)
         np.testing.assert_allclose(history.body_from_axle[k, 0], base.T @ m.data.oMi[joint].rotation, atol=1e-14)
+
+
+def test_free_phase_is_the_base_models_velocity_verlet(observer_model):
+    """The free phase steps as ``models.gear.dynamics.integrate`` (velocity Verlet, linearly implicit strut damping):
+    from the same touching state under the same body force, the same state after 40 steps (semi-implicit Euler,
+    observer-1.4's, is first order and differs by ~1e-3 m/s in the strut velocities)."""
+    m = observer_model
+    h, steps = m.options.time_step, 40
+    q0, v0 = m.initial_state(quaternion_from_euler(*np.array([[0.01], [0.1], [0.0]]))[0], np.zeros(3), np.zeros(3))
+    v0[:3] = rotation_from_quaternion(q0[3:7]).T @ np.array([65.0, 0.3, -2.0])
+    force = np.array([0.0, 0.0, 0.9 * m.mass * 9.81])
+
+    def run() -> tuple[np.ndarray, np.ndarray, float]:
+        calls = iter(range(steps + 1))
+        q, v, time, _, _ = m.free_phase(q0, v0, force, lambda q_, v_: next(calls) >= steps)
+        return q, v, time
+
+    q, v, time = run()
+    assert time == pytest.approx(steps * h)
+    assert m.gear_forces.normal_force.max() > 1e4  # a real test: the tyres are loaded and the struts move
+    again = run()  # a second run does not start from the first one's tyre relaxation states
+    np.testing.assert_array_equal(again[0], q)
+    np.testing.assert_array_equal(again[1], v)
+    m.gear_forces.reset_tyre_relaxation()
+
+    def base_forces(tau: np.ndarray, q_: np.ndarray, v_: np.ndarray, t_: float) -> None:
+        tau[:6] = np.concatenate([force, np.zeros(3)])
+
+    expected_q, expected_v = integrate(GearDynamics(m.gear_forces, base_forces), q0, v0, steps * h, h, lambda *_: None)
+    assert np.abs(expected_v[m.main_strut_q - 1]).max() > 0.1
+    np.testing.assert_allclose(q, expected_q, atol=1e-12)
+    np.testing.assert_allclose(v, expected_v, atol=1e-9)
+
+
+def test_gear_mass_matrix_is_reused_only_while_the_gear_shape_holds(observer_model):
+    """``crba`` is skipped while no gear coordinate but a wheel angle moved more than the tolerance: the wheels
+    are axisymmetric (their angle leaves M exactly), a sub-millimetre stroke leaves it within 1e-3."""
+    m = observer_model
+    q, _ = m.initial_state(Rotation.from_euler("xyz", [0.02, -0.1, 0.3]).as_quat(), np.zeros(3), np.zeros(3))
+    q[7:] += RNG.uniform(-0.05, 0.05, m.model.nq - 7)
+    wheels = np.setdiff1d(np.arange(7, m.model.nq), m.shape_q)
+    assert wheels.size == 6  # two per gear
+    m._mass = None
+    first = m.gear_mass_matrix(q).copy()
+    spun = q.copy()
+    spun[wheels] += 1.0
+    np.testing.assert_allclose(np.triu(pin.crba(m.model, m.data, spun)), np.triu(first), rtol=0, atol=1e-12)
+    spun[m.main_strut_q] += 0.5 * simulation.MASS_MATRIX_TOLERANCE
+    assert m.gear_mass_matrix(spun) is m._mass
+    fresh = np.triu(pin.crba(m.model, m.data, spun))
+    np.testing.assert_allclose(np.triu(m.gear_mass_matrix(spun)), fresh, atol=1e-3 * np.abs(fresh).max())
+    moved = q.copy()
+    moved[m.main_strut_q] += 5.0 * simulation.MASS_MATRIX_TOLERANCE
+    np.testing.assert_array_equal(m.gear_mass_matrix(moved), pin.crba(m.model, m.data, moved))
+    assert np.abs(np.triu(m.gear_mass_matrix(moved)) - np.triu(first)).max() > 0
+
+
+def test_heading_follows_the_rates_not_the_heading_noise():
+    """The world x axis of a run is the fused heading: recorded rates plus the recorded heading below 0.5 Hz, so the
+    heading channel's noise (0.05 deg, the suite's) moves it by a few hundredths of that (observer-1.5)."""
+    t = np.arange(0.0, 6.0, 1.0 / 50.0)
+    pitch = np.full_like(t, 0.1)
+    heading = 0.3 + 0.02 * t
+    noise = np.random.default_rng(11).normal(0.0, np.deg2rad(0.05), t.size)
+    values = {
+        names.ROLL: np.zeros_like(t),
+        names.PITCH: pitch,
+        names.HEADING: heading + noise,
+        names.ROLL_RATE: np.zeros_like(t),
+        names.PITCH_RATE: np.zeros_like(t),
+        names.YAW_RATE: 0.02 * np.cos(pitch),  # heading rate r cos(roll) / cos(pitch)
+    }
+    motion = RecordedMotion(channels_of(t, values), np.zeros(3))
+    inner = (t > 1.0) & (t < 5.0)
+    error = np.array([motion.heading(x) for x in t[inner]]) - heading[inner]
+    assert np.abs(noise[inner]).max() > np.deg2rad(0.1)
+    assert np.abs(error).max() < np.deg2rad(0.02)

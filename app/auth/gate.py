@@ -17,7 +17,7 @@ from starlette.concurrency import run_in_threadpool
 from starlette.datastructures import Headers
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-from app.auth.service import Principal, principal_for, remembered_principal
+from app.auth.service import Principal, hash_key, principal_for, remembered_principal
 from app.config import Settings, get_settings
 from app.problems import Problem, problem_response
 from app.read_cache import DATA_VERSION_KEY
@@ -108,6 +108,8 @@ class RequestGate:
     def __init__(self, app: ASGIApp, streaming_paths: re.Pattern[str]) -> None:
         self.app = app
         self.streaming_paths = streaming_paths
+        #: key look-ups under way, by the key's digest
+        self.lookups: dict[str, asyncio.Future[Principal | None]] = {}
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":
@@ -147,7 +149,7 @@ class RequestGate:
         if not presented:
             raise unauthorized(f"send an API key in the {header} header", header)
         try:
-            principal = remembered_principal(presented) or await run_in_threadpool(principal_for, presented)
+            principal = remembered_principal(presented) or await self._look_up(presented)
         except SQLAlchemyError:
             log.warning("API key check: database unreachable", exc_info=True)
             raise Problem(
@@ -171,6 +173,17 @@ class RequestGate:
                 rate_limit_per_minute=settings.rate_limit_per_minute,
             )
         state["principal"] = principal
+
+    async def _look_up(self, presented: str) -> Principal | None:
+        """:func:`principal_for` in a thread, once per key at a time: the requests that arrive while it runs wait for
+        it (when a remembered key expires, every client of that key would otherwise look it up at once)."""
+        digest = hash_key(presented)
+        lookup = self.lookups.get(digest)
+        if lookup is None:
+            lookup = asyncio.ensure_future(run_in_threadpool(principal_for, presented))
+            self.lookups[digest] = lookup
+            lookup.add_done_callback(lambda _: self.lookups.pop(digest, None))
+        return await asyncio.shield(lookup)
 
 
 def principal_of(scope: Scope) -> Principal | None:

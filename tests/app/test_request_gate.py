@@ -179,3 +179,23 @@ def test_an_upload_only_key_polls_its_own_uploads(client, tenant_factory, tenant
     assert client.get(status_url, headers=colleague).status_code == 404  # another upload key's flight
     assert client.get(status_url, headers=tenant_factory(("upload",)).headers).status_code == 404  # another tenant
     assert client.get("/v1/flights", headers=uploader).status_code == 403  # listing still needs read
+
+
+def test_concurrent_requests_of_one_key_look_it_up_once(client, tenant, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    import time
+    from concurrent.futures import ThreadPoolExecutor
+
+    from app.auth import gate
+
+    looked_up = []
+    principal_for = gate.principal_for
+
+    def slow_principal_for(presented):  # type: ignore[no-untyped-def]
+        looked_up.append(presented)
+        time.sleep(0.3)  # the other requests arrive while the key is looked up
+        return principal_for(presented)
+
+    monkeypatch.setattr(gate, "principal_for", slow_principal_for)
+    with ThreadPoolExecutor(5) as pool:
+        statuses = list(pool.map(lambda _: client.get("/v1/aircraft", headers=tenant.headers).status_code, range(5)))
+    assert statuses == [200] * 5 and looked_up == [tenant.key]

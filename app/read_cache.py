@@ -53,6 +53,9 @@ CACHED_PATHS = re.compile(
 MAX_ENTRIES = 1024
 #: a larger answer is not kept, bytes
 MAX_BODY_BYTES = 1024 * 1024
+#: tables no kept answer shows: a write to these alone (a key's last-used time, once a minute per key and process;
+#: a worker's heartbeat) leaves the data version, so every kept answer, as it is
+UNREAD_TABLES = frozenset({"api_keys", "worker_heartbeats"})
 #: the session marker of a transaction that wrote
 _WROTE = "gearlife_wrote"
 
@@ -78,15 +81,18 @@ def bump_data_version() -> None:
 
 def track_writes(sessions: sessionmaker[Session]) -> None:
     """Bump the data version after each commit of a session from ``sessions`` that wrote (flushed ORM changes or
-    executed an INSERT, UPDATE or DELETE)."""
+    executed an INSERT, UPDATE or DELETE) to a table a kept answer may show (not :data:`UNREAD_TABLES`)."""
 
     @event.listens_for(sessions, "after_flush")
     def _flushed(session: Session, _context: object) -> None:
-        session.info[_WROTE] = True
+        rows = [*session.new, *session.dirty, *session.deleted]  # still as before the flush
+        if not rows or any(getattr(row, "__tablename__", None) not in UNREAD_TABLES for row in rows):
+            session.info[_WROTE] = True
 
     @event.listens_for(sessions, "do_orm_execute")
     def _executed(state: ORMExecuteState) -> None:
-        if state.is_insert or state.is_update or state.is_delete:
+        table = getattr(getattr(state.statement, "table", None), "name", None)
+        if (state.is_insert or state.is_update or state.is_delete) and table not in UNREAD_TABLES:
             state.session.info[_WROTE] = True
 
     @event.listens_for(sessions, "after_commit")

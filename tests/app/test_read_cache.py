@@ -7,7 +7,7 @@ from __future__ import annotations
 import time
 
 import pytest
-from sqlalchemy import text, update
+from sqlalchemy import select, text, update
 
 AIRCRAFT = {"registration": "D-AGLA", "msn": "1", "aircraft_type": "A320"}
 COMPONENT = {"part_number": "201587001", "serial_number": "C1", "life_limit_cycles": 50000}
@@ -185,3 +185,25 @@ def test_past_its_ttl_the_answer_is_served_while_its_successor_is_computed(  # t
         release.set()
         assert successor.result(10) == "renamed"
     assert description(client, tenant, component_id) == "renamed"
+
+
+def test_a_keys_last_use_leaves_the_data_version(client, tenant, component_id, db_session, settings) -> None:  # type: ignore[no-untyped-def]
+    from app.auth.tables import ApiKey
+    from app.broker import broker_client
+    from app.db import utcnow
+    from app.fleet.tables import Component
+    from app.read_cache import DATA_VERSION_KEY
+
+    def version() -> int:
+        return int(broker_client(settings.broker_url).get(DATA_VERSION_KEY) or 0)
+
+    before = version()
+    db_session.execute(update(ApiKey).where(ApiKey.operator_id == tenant.operator_id).values(last_used_at=utcnow()))
+    db_session.commit()  # what the gate writes once a minute per key: no kept answer shows it
+    key = db_session.scalars(select(ApiKey).where(ApiKey.operator_id == tenant.operator_id)).first()
+    key.last_used_at = utcnow()
+    db_session.commit()
+    assert version() == before
+    db_session.execute(update(Component).where(Component.id == component_id).values(description="x"))
+    db_session.commit()
+    assert version() == before + 1

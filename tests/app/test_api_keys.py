@@ -35,10 +35,11 @@ def test_key_life_cycle_through_the_api(client, tenant, other_tenant) -> None:  
 
 
 def test_an_expired_key_is_refused(client, tenant) -> None:  # type: ignore[no-untyped-def]
-    soon = (datetime.now(UTC) + timedelta(seconds=1)).isoformat()
-    made = client.post("/v1/api-keys", json={"scopes": ["read"], "expires_at": soon}, headers=tenant.headers).json()
+    soon = datetime.now(UTC) + timedelta(seconds=3)  # time enough for the first use on a loaded machine
+    body = {"scopes": ["read"], "expires_at": soon.isoformat()}
+    made = client.post("/v1/api-keys", json=body, headers=tenant.headers).json()
     assert client.get("/v1/aircraft", headers={tenant.header: made["key"]}).status_code == 200
-    time.sleep(1.2)
+    time.sleep(max(0.0, (soon - datetime.now(UTC)).total_seconds()) + 0.2)
     assert client.get("/v1/aircraft", headers={tenant.header: made["key"]}).status_code == 401
     assert client.get(f"/v1/api-keys/{made['id']}", headers=tenant.headers).json()["status"] == "expired"
 

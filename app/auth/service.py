@@ -6,6 +6,7 @@ from __future__ import annotations
 import hashlib
 import hmac
 import secrets
+import threading
 from collections.abc import Iterable
 from dataclasses import dataclass
 from datetime import datetime, timedelta
@@ -99,6 +100,9 @@ class _RecentKeys:
 
     def __init__(self) -> None:
         self._entries: dict[str, tuple[datetime, Principal]] = {}
+        #: keys forgotten so far: a look-up that read its key before a revocation does not remember it after
+        self.forgotten = 0
+        self._lock = threading.Lock()
 
     def get(self, digest: str) -> Principal | None:
         entry = self._entries.get(digest)
@@ -106,13 +110,20 @@ class _RecentKeys:
             return None
         return entry[1]
 
-    def put(self, digest: str, principal: Principal, until: datetime) -> None:
-        if len(self._entries) >= self.MAX_ENTRIES:
-            self._entries.clear()
-        self._entries[digest] = (until, principal)
+    def put(self, digest: str, principal: Principal, until: datetime, forgotten: int) -> None:
+        """Remember ``principal`` unless a key was forgotten since :attr:`forgotten` was ``forgotten`` (read before
+        the look-up: the key read may have been revoked since)."""
+        with self._lock:
+            if self.forgotten != forgotten:
+                return
+            if len(self._entries) >= self.MAX_ENTRIES:
+                self._entries.clear()
+            self._entries[digest] = (until, principal)
 
     def forget(self, digest: str) -> None:
-        self._entries.pop(digest, None)
+        with self._lock:
+            self._entries.pop(digest, None)
+            self.forgotten += 1
 
 
 #: how long an authenticated key is remembered per process
@@ -131,13 +142,16 @@ def principal_for(presented: str) -> Principal | None:
     body is read), remember it in :data:`recent_keys` and note the use (``last_used_at``, at most once per
     ``LAST_USED_RESOLUTION``)."""
     digest = hash_key(presented)
+    forgotten = recent_keys.forgotten  # before the read: a revocation meanwhile keeps the key from being remembered
     with get_sessionmaker()() as session:
         key = authenticate(session, presented)
         if key is None:
             return None
         principal = Principal(key.operator_id, key.id, frozenset(key.scopes), key.key_prefix)
         now = utcnow()
-        recent_keys.put(digest, principal, min(now + PRINCIPAL_CACHE, key.expires_at or now + PRINCIPAL_CACHE))
+        recent_keys.put(
+            digest, principal, min(now + PRINCIPAL_CACHE, key.expires_at or now + PRINCIPAL_CACHE), forgotten
+        )
         if key.last_used_at is None or now - key.last_used_at >= LAST_USED_RESOLUTION:
             session.execute(update(ApiKey).where(ApiKey.id == key.id).values(last_used_at=now))
             session.commit()

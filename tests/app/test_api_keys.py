@@ -59,3 +59,34 @@ def test_a_burst_of_requests_looks_the_key_up_once(client, tenant) -> None:  # t
     event.listen(get_engine(), "before_cursor_execute", lambda _c, _cur, sql, *_: statements.append(sql))
     assert all(client.get("/v1/aircraft", headers=tenant.headers).status_code == 200 for _ in range(5))
     assert sum("FROM api_keys" in sql for sql in statements) == 1
+
+
+def test_a_key_revoked_while_a_look_up_of_it_is_in_flight_is_refused_at_once(client, tenant, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """The look-up read the key before the revocation and finished after it: it must not remember the key, or
+    this process accepts the revoked key (and serves it kept answers) for up to ``PRINCIPAL_CACHE``."""
+    import threading
+
+    from app.auth import service
+
+    key_id = client.get("/v1/api-keys", headers=tenant.headers).json()["items"][0]["id"]
+    service.recent_keys.forget(service.hash_key(tenant.key))  # not remembered: the next request looks it up
+    read, release = threading.Event(), threading.Event()
+    authenticate = service.authenticate
+
+    def slow_authenticate(session, presented):  # type: ignore[no-untyped-def]
+        key = authenticate(session, presented)  # still active when read
+        read.set()
+        release.wait(10)
+        return key
+
+    monkeypatch.setattr(service, "authenticate", slow_authenticate)
+    in_flight = threading.Thread(target=client.get, args=("/v1/aircraft",), kwargs={"headers": tenant.headers})
+    in_flight.start()
+    assert read.wait(10)
+    with service.get_sessionmaker()() as session:  # revoked in this process meanwhile
+        service.revoke_api_key(session, tenant.operator_id, key_id)
+    release.set()
+    in_flight.join(10)
+    monkeypatch.setattr(service, "authenticate", authenticate)
+    refused = client.get("/v1/aircraft", headers=tenant.headers)
+    assert refused.status_code == 401 and refused.headers["content-type"] == "application/problem+json"

@@ -17,7 +17,7 @@ from starlette.concurrency import run_in_threadpool
 from starlette.datastructures import Headers
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-from app.auth.service import Principal, hash_key, principal_for, remembered_principal
+from app.auth.service import Principal, hash_key, principal_for, recent_keys, remembered_principal
 from app.config import Settings, get_settings
 from app.problems import Problem, problem_response
 from app.read_cache import DATA_VERSION_KEY
@@ -108,8 +108,8 @@ class RequestGate:
     def __init__(self, app: ASGIApp, streaming_paths: re.Pattern[str]) -> None:
         self.app = app
         self.streaming_paths = streaming_paths
-        #: key look-ups under way, by the key's digest
-        self.lookups: dict[str, asyncio.Future[Principal | None]] = {}
+        #: key look-ups under way, by the key's digest and the keys forgotten (revoked) when each began
+        self.lookups: dict[tuple[str, int], asyncio.Future[Principal | None]] = {}
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":
@@ -177,12 +177,14 @@ class RequestGate:
     async def _look_up(self, presented: str) -> Principal | None:
         """:func:`principal_for` in a thread, once per key at a time: the requests that arrive while it runs wait for
         it (when a remembered key expires, every client of that key would otherwise look it up at once)."""
-        digest = hash_key(presented)
-        lookup = self.lookups.get(digest)
+        # keyed by the forgets so far too: a request that arrives after a revocation does not join a look-up that
+        # may have read the key before it
+        key = (hash_key(presented), recent_keys.forgotten)
+        lookup = self.lookups.get(key)
         if lookup is None:
             lookup = asyncio.ensure_future(run_in_threadpool(principal_for, presented))
-            self.lookups[digest] = lookup
-            lookup.add_done_callback(lambda _: self.lookups.pop(digest, None))
+            self.lookups[key] = lookup
+            lookup.add_done_callback(lambda _: self.lookups.pop(key, None))
         return await asyncio.shield(lookup)
 
 

@@ -90,3 +90,39 @@ def test_a_key_revoked_while_a_look_up_of_it_is_in_flight_is_refused_at_once(cli
     monkeypatch.setattr(service, "authenticate", authenticate)
     refused = client.get("/v1/aircraft", headers=tenant.headers)
     assert refused.status_code == 401 and refused.headers["content-type"] == "application/problem+json"
+
+
+def test_a_request_sent_after_a_revocation_does_not_join_an_older_look_up_of_the_key(  # type: ignore[no-untyped-def]
+    client, tenant, monkeypatch
+) -> None:
+    """Concurrent requests of a key share one look-up (the gate), but not one begun before the key was revoked in
+    this process: it may have read the key as active."""
+    import threading
+
+    from app.auth import service
+
+    key_id = client.get("/v1/api-keys", headers=tenant.headers).json()["items"][0]["id"]
+    service.recent_keys.forget(service.hash_key(tenant.key))  # not remembered: the next request looks it up
+    read, release = threading.Event(), threading.Event()
+    authenticate = service.authenticate
+
+    def slow_authenticate(session, presented):  # type: ignore[no-untyped-def]
+        key = authenticate(session, presented)  # still active when read
+        read.set()
+        release.wait(10)
+        return key
+
+    monkeypatch.setattr(service, "authenticate", slow_authenticate)
+    first = threading.Thread(target=client.get, args=("/v1/aircraft",), kwargs={"headers": tenant.headers})
+    first.start()
+    assert read.wait(10)
+    with service.get_sessionmaker()() as session:
+        service.revoke_api_key(session, tenant.operator_id, key_id)
+    answers = []
+    second = threading.Thread(target=lambda: answers.append(client.get("/v1/aircraft", headers=tenant.headers)))
+    second.start()  # sent once the revocation has returned, while the older look-up is still held
+    second.join(1.0)
+    release.set()
+    first.join(10)
+    second.join(10)
+    assert answers[0].status_code == 401 and answers[0].headers["content-type"] == "application/problem+json"

@@ -70,18 +70,20 @@ Client = TypeVar("Client", redis.Redis, redis.asyncio.Redis)
 
 
 @overload
-def broker_client(url: str) -> redis.Redis: ...
+def broker_client(url: str, *, timeout_s: float = 2.0) -> redis.Redis: ...
 @overload
-def broker_client(url: str, client: type[Client]) -> Client: ...
-def broker_client(url: str, client: Any = redis.Redis) -> Any:  # the overloads above type the callers
+def broker_client(url: str, client: type[Client], *, timeout_s: float = 2.0) -> Client: ...
+def broker_client(url: str, client: Any = redis.Redis, *, timeout_s: float = 2.0) -> Any:  # overloads type callers
     """A redis-py client (``client``: ``redis.Redis``, or ``redis.asyncio.Redis`` for the event loop) for a
-    kombu broker URL (``redis://`` or ``redis+socket://[:password@]/path``)."""
+    kombu broker URL (``redis://`` or ``redis+socket://[:password@]/path``); ``timeout_s`` bounds connecting and
+    each reply."""
+    timeouts = {"socket_timeout": timeout_s, "socket_connect_timeout": timeout_s}
     if url.startswith("redis+socket://"):
         rest = url.removeprefix("redis+socket://")
         credentials, _, path = rest.rpartition("@")
         password = credentials.partition(":")[2] or None
-        return client(unix_socket_path=path, password=password, socket_timeout=2)
-    return client.from_url(url, socket_timeout=2)
+        return client(unix_socket_path=path, password=password, **timeouts)
+    return client.from_url(url, **timeouts)
 
 
 def embedded_password(password_file: Path) -> str:

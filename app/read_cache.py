@@ -16,7 +16,8 @@ under the data version it was computed at:
   session, a bump lost to a Redis outage) or the clock passing a log-card entry dated ahead shows within twice the
   TTL.
 
-Only ``GET`` answers 200 of :data:`CACHED_PATHS` (JSON, not files) are kept, at most ``MAX_ENTRIES`` per process.
+Only ``GET`` answers 200 of :data:`CACHED_PATHS` (JSON, not files) are kept, of the newest data version only, at
+most ``MAX_ENTRIES`` and ``MAX_KEPT_BYTES`` per process.
 Requests for an answer being computed wait for it: one computation per process, not one per client at each TTL's end;
 while it is computed, the answer it replaces (same data version) is served for at most one more TTL, so only the
 request that computes waits.
@@ -53,6 +54,8 @@ CACHED_PATHS = re.compile(
 MAX_ENTRIES = 1024
 #: a larger answer is not kept, bytes
 MAX_BODY_BYTES = 1024 * 1024
+#: the answers kept by one process, bytes (oldest dropped first)
+MAX_KEPT_BYTES = 32 * 1024 * 1024
 #: tables no kept answer shows: a write to these alone (a key's last-used time, once a minute per key and process;
 #: a worker's heartbeat) leaves the data version, so every kept answer, as it is
 UNREAD_TABLES = frozenset({"api_keys", "worker_heartbeats"})
@@ -62,21 +65,30 @@ _WROTE = "gearlife_wrote"
 log = logging.getLogger(__name__)
 
 
+#: how long a bump may wait for Redis, s: it runs after a commit, before the session gives its connection back
+BUMP_TIMEOUT_S = 0.1
+#: after a failed bump, bumps are skipped this long, s (a hung Redis would otherwise cost every commit the timeout)
+BUMP_BACKOFF_S = 5.0
+_bump_skipped_until = 0.0
+
+
 @lru_cache
 def _version_client(url: str) -> redis.Redis:
-    return broker_client(url)
+    return broker_client(url, timeout_s=BUMP_TIMEOUT_S)
 
 
 def bump_data_version() -> None:
-    """Increment the data version (cached answers computed before are not served again); a Redis error is logged,
-    never raised: the write has committed, and the cache's TTL bounds what the lost bump would have hidden."""
-    settings = get_settings()
-    if settings.read_cache_ttl_s <= 0:
+    """Increment the data version (cached answers computed before are not served again), whatever this process's
+    own TTL (the readers' TTL decides what they keep). A Redis error is logged, never raised, and bumps are skipped
+    for :data:`BUMP_BACKOFF_S`: the write has committed, and the readers' TTL bounds what a lost bump hides."""
+    global _bump_skipped_until
+    if time.monotonic() < _bump_skipped_until:
         return
     try:
-        _version_client(settings.broker_url).incr(DATA_VERSION_KEY)
+        _version_client(get_settings().broker_url).incr(DATA_VERSION_KEY)
     except (redis.RedisError, OSError):
-        log.warning("data version not bumped (cached reads may lag by %g s)", settings.read_cache_ttl_s, exc_info=True)
+        _bump_skipped_until = time.monotonic() + BUMP_BACKOFF_S
+        log.warning("data version not bumped (cached reads may lag by up to twice their TTL)", exc_info=True)
 
 
 def track_writes(sessions: sessionmaker[Session]) -> None:
@@ -125,11 +137,14 @@ class ReadCache:
         #: end every client of a popular view would otherwise compute it at once)
         self.pending: dict[tuple[Any, ...], asyncio.Future[_Answer | None]] = {}
         self.settings: Settings | None = None
+        #: the newest data version an answer was kept under; answers of older ones can never be served again
+        self.version = -1
+        self.kept_bytes = 0
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         settings = get_settings()
         if settings is not self.settings:  # answers depend on the configuration (bands on or off): none kept across
-            self.answers.clear()
+            self._drop_all()
             self.settings = settings
         ttl = settings.read_cache_ttl_s
         state = scope.get("state") or {}
@@ -168,10 +183,28 @@ class ReadCache:
             if computing:
                 self.pending.pop(key).set_result(answer)  # None: the waiters compute their own
         if answer is not None:
-            self.answers[key] = answer
-            self.answers.move_to_end(key)
-            while len(self.answers) > MAX_ENTRIES:
-                self.answers.popitem(last=False)
+            self._keep(key, version, answer)
+
+    def _drop_all(self) -> None:
+        self.answers.clear()
+        self.kept_bytes = 0
+
+    def _keep(self, key: tuple[Any, ...], version: int, answer: _Answer) -> None:
+        """Keep ``answer`` under ``key``: a newer data version drops every answer kept under an older one (no
+        request asks for those again); then the oldest go until at most :data:`MAX_ENTRIES` answers and
+        :data:`MAX_KEPT_BYTES` are kept."""
+        if version < self.version:
+            return  # computed under a version already superseded here
+        if version > self.version:
+            self._drop_all()
+            self.version = version
+        replaced = self.answers.pop(key, None)
+        if replaced is not None:
+            self.kept_bytes -= len(replaced.body)
+        self.answers[key] = answer
+        self.kept_bytes += len(answer.body)
+        while len(self.answers) > MAX_ENTRIES or self.kept_bytes > MAX_KEPT_BYTES:
+            self.kept_bytes -= len(self.answers.popitem(last=False)[1].body)
 
     async def _compute(self, scope: Scope, receive: Receive, send: Send, expires: float) -> _Answer | None:
         """Answer the request, and give the answer to keep (None: not a 200, or too large)."""

@@ -301,14 +301,20 @@ def record_band(session: Session, claim: Claim, records: list[GearBandRecord]) -
             )
         )
     session.flush()
-    components = session.scalars(
+    counted_on = (
         select(DamageContribution.component_id)
         .where(
             DamageContribution.flight_id == claim.flight_id, DamageContribution.model_version == versions.model_version
         )
         .distinct()
-    ).all()
-    refresh_component_bands(session, components, versions)
+    )
+    # the components are read again once locked: a recompute (a swap, a correction) that committed meanwhile may
+    # have moved the flight's landings to another component, whose refresh could not see this job's rows
+    locked: set[int] = set()
+    while not (components := set(session.scalars(counted_on).all())) <= locked:
+        lock_components(session, sorted(components - locked))
+        locked |= components
+    refresh_component_bands(session, locked, versions)
 
 
 def band_digest(records: list[GearBandRecord]) -> dict[str, Any]:

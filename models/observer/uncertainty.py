@@ -358,16 +358,19 @@ def damage_ratio_band(nominal: np.ndarray, samples: np.ndarray) -> tuple[Band, n
 
     ``nominal`` (landings,) and ``samples`` (landings, n) are :meth:`UncertainLoads.damage_samples` of each
     landing with common random numbers. Per sample ``s`` the ratio ``q_s = sum_l samples[l, s] /
-    sum_l nominal[l]`` (the per-sample sum, not a sum of quantiles); a sample NaN on any landing is left
-    out. NaN band when no landing or no usable sample, or no nominal damage."""
+    sum_l nominal[l]`` (the per-sample sum, not a sum of quantiles), both sums over the landings where sample
+    ``s`` succeeded (a sample that failed on a few landings of a long-lived component still counts; failures
+    are recorded per landing); a sample with no such landing, or no nominal damage on them, is left out. NaN band
+    when no sample is left."""
     samples = np.asarray(samples, dtype=float)
     if samples.ndim != 2 or samples.shape[0] != len(nominal):
         raise ValueError(f"samples must have shape ({len(nominal)}, n), got {samples.shape}")
-    total = float(np.sum(nominal))
-    usable = np.all(np.isfinite(samples), axis=0)
-    if total <= 0.0 or not usable.any():
+    succeeded = np.isfinite(samples)
+    base = np.asarray(nominal, dtype=float) @ succeeded
+    usable = base > 0.0
+    if not usable.any():
         return Band(math.nan, math.nan, math.nan), np.empty(0)
-    ratios = samples[:, usable].sum(axis=0) / total
+    ratios = np.where(succeeded, samples, 0.0).sum(axis=0)[usable] / base[usable]
     return prediction_band(ratios), ratios
 
 

@@ -207,3 +207,78 @@ def test_a_keys_last_use_leaves_the_data_version(client, tenant, component_id, d
     db_session.execute(update(Component).where(Component.id == component_id).values(description="x"))
     db_session.commit()
     assert version() == before + 1
+
+
+def test_a_writer_bumps_the_data_version_whatever_its_own_ttl(component_id, db_session, settings, reconfigure) -> None:  # type: ignore[no-untyped-def]
+    """The TTL is the readers' setting: a worker or CLI with the cache off in its environment still bumps."""
+    from app.broker import broker_client
+    from app.fleet.tables import Component
+    from app.read_cache import DATA_VERSION_KEY
+
+    before = int(broker_client(settings.broker_url).get(DATA_VERSION_KEY) or 0)
+    reconfigure(read_cache_ttl_s=0)
+    db_session.execute(update(Component).where(Component.id == component_id).values(description="x"))
+    db_session.commit()
+    assert int(broker_client(settings.broker_url).get(DATA_VERSION_KEY) or 0) == before + 1
+
+
+def test_a_hung_redis_costs_one_commit_the_bump_timeout(component_id, db_session, reconfigure, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """A Redis that accepts and never answers: the first commit waits the bump's short timeout, the next ones skip
+    the bump (back-off) instead of holding their database connection for the client's 2 s each."""
+    import socket
+
+    from app import read_cache
+    from app.fleet.tables import Component
+
+    monkeypatch.setattr(read_cache, "_bump_skipped_until", 0.0)
+    with socket.socket() as silent:
+        silent.bind(("127.0.0.1", 0))
+        silent.listen(8)  # connections complete in the backlog; nothing is ever read or answered
+        reconfigure(redis_url=f"redis://127.0.0.1:{silent.getsockname()[1]}/0")
+        took = []
+        for description in ("a", "b", "c"):
+            db_session.execute(update(Component).where(Component.id == component_id).values(description=description))
+            start = time.monotonic()
+            db_session.commit()
+            took.append(time.monotonic() - start)
+    assert took[0] < 1.0 and max(took[1:]) < 0.05, took
+
+
+def test_answers_of_a_superseded_data_version_are_not_kept_and_the_bytes_are_bounded(monkeypatch) -> None:
+    """Only answers of the newest data version are kept (an older one is never asked for again), within
+    MAX_KEPT_BYTES."""
+    import asyncio
+    from types import SimpleNamespace
+
+    from app import read_cache
+
+    async def view(scope, receive, send) -> None:  # type: ignore[no-untyped-def]
+        await send({"type": "http.response.start", "status": 200, "headers": []})
+        await send({"type": "http.response.body", "body": b"x" * 1000})
+
+    async def get(cache: read_cache.ReadCache, path: str, version: int) -> None:
+        state = {"principal": SimpleNamespace(key_id=1), "data_version": version}
+        scope = {"type": "http", "method": "GET", "path": path, "query_string": b"", "state": state}
+
+        async def ignore(message) -> None:  # type: ignore[no-untyped-def]
+            pass
+
+        await cache(scope, ignore, ignore)
+
+    async def scenario() -> read_cache.ReadCache:
+        cache = read_cache.ReadCache(view)
+        for i in range(10):
+            await get(cache, f"/v1/components/{i}", 1)
+        assert len(cache.answers) == 10 and cache.kept_bytes == 10_000
+        await get(cache, "/v1/components/0", 2)  # a write happened: the version-1 answers are dead
+        assert len(cache.answers) == 1 and cache.kept_bytes == 1000
+        await get(cache, "/v1/components/1", 1)  # computed under the superseded version: not kept
+        assert len(cache.answers) == 1
+        monkeypatch.setattr(read_cache, "MAX_KEPT_BYTES", 3500)
+        for i in range(10):
+            await get(cache, f"/v1/components/{i}", 2)
+        assert sorted(cache.answers) == [(1, 2, f"/v1/components/{i}", b"") for i in (7, 8, 9)]
+        assert cache.kept_bytes == 3000
+        return cache
+
+    asyncio.run(scenario())

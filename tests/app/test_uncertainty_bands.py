@@ -8,6 +8,7 @@ every landing, times a landing's own scatter); the truth is this test's own sums
 
 from __future__ import annotations
 
+import threading
 from datetime import timedelta
 
 import numpy as np
@@ -201,3 +202,82 @@ def test_a_component_without_band_rows_has_a_null_band(fleet: Fleet, client, ten
         .headers["content-type"]
         .startswith("application/problem+json")
     )
+
+
+def test_a_band_job_racing_a_swap_recompute_leaves_the_new_components_band_complete(
+    db_session, operator_factory, settings, reconfigure, monkeypatch
+):  # type: ignore[no-untyped-def]
+    from app.db import get_sessionmaker
+    from app.processing.engine import current_versions
+    from app.processing.jobs import Claim
+    from app.processing.service import record_recompute
+    from app.uncertainty import service as bands
+    from app.uncertainty.tables import ComponentBand
+    from tests.app.test_processing_fatigue import T0, Fleet
+
+    """The recompute of a swap commits between the band job's insert and its locks (forced): the job reads the
+    flight's components again once locked, so the new component's band counts the job's landing band."""
+    if db_session.bind.dialect.name != "postgresql":
+        pytest.skip("row locks: PostgreSQL (SQLite serialises the writers)")
+    reconfigure(uncertainty_samples=5)
+    fleet = Fleet(db_session, operator_factory().id, settings.resolved_storage_dir)
+    first, second = fleet.component("S1"), fleet.component("S2")
+    fleet.entry(first, "install", T0 - timedelta(days=1), 0)
+    landings = [fleet.landing(i) for i in range(4)]
+    for i in range(3):
+        add_band(fleet, landings[i], 1e-6, seed=i)
+    fleet.sync(first)
+    refresh(fleet, first)
+    # landing 3's band job: its record step, with the band row of landing 3 (what compute_band gives)
+    versions = current_versions()
+    config = bands.band_config(versions)
+    record = bands.GearBandRecord(
+        key=bands.GearKey(landings[3].id, 0, "MLG-L"),
+        samples=5,
+        failed_samples=0,
+        nominal_damage=1e-6,
+        damage=[1e-6 * f for f in (0.7, 1.3, 0.95, 1.1, 0.85)],
+        peaks={"Fz": [1e5] * 5},
+        peak_bands={"Fz": {"p5": 1e5, "p50": 1e5, "p95": 1e5}},
+        damage_ratio_band={"p5": 0.7, "p50": 0.95, "p95": 1.3},
+        cpu_s=1.0,
+    )
+    assert config is not None
+
+    # meanwhile a swap between landings 2 and 3 is entered and its recompute runs and commits
+    swap_at = T0 + timedelta(hours=2, minutes=30)
+    fleet.entry(first, "remove", swap_at, 3)
+    fleet.entry(second, "install", swap_at, 3)
+    real_lock = bands.lock_components
+    raced = []
+
+    def lock_after_the_recompute(session, ids):  # type: ignore[no-untyped-def]
+        if not raced:
+            raced.append(ids)
+
+            def recompute() -> None:
+                with get_sessionmaker()() as other:
+                    record_recompute(other, Claim(0, None, None, fleet.operator_id, 1), [first.id, second.id])
+                    other.commit()
+
+            worker = threading.Thread(target=recompute)
+            worker.start()
+            worker.join(30)
+        real_lock(session, ids)
+
+    monkeypatch.setattr(bands, "lock_components", lock_after_the_recompute)
+    with get_sessionmaker()() as session:
+        bands.record_band(session, Claim(0, landings[3].flight_id, None, None, 1), [record])
+        session.commit()
+    monkeypatch.setattr(bands, "lock_components", real_lock)
+
+    def band(component):  # type: ignore[no-untyped-def]
+        with get_sessionmaker()() as session:
+            row = session.scalars(select(ComponentBand).where(ComponentBand.component_id == component.id)).one()
+            return row.landings_covered, row.landings_counted, row.ratio_p50
+
+    stored = band(second)
+    with get_sessionmaker()() as session:  # the truth: the same function run now
+        bands.refresh_component_bands(session, [second.id], current_versions())
+        session.commit()
+    assert stored == band(second)

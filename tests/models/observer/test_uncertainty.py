@@ -107,15 +107,29 @@ def test_band_coverage_is_the_order_statistics_probability():
 
 def test_damage_ratio_band_is_the_order_statistic_of_per_sample_sums():
     nominal = np.array([1.0, 3.0])
-    samples = np.array([[0.5, 1.5, 1.0, np.nan], [4.0, 2.0, 3.0, 3.0]])  # the NaN sample is left out
+    samples = np.array([[0.5, 1.5, 1.0, np.nan], [4.0, 2.0, 3.0, 3.0]])  # sample 3 failed on landing 0
     band, ratios = damage_ratio_band(nominal, samples)
-    np.testing.assert_allclose(ratios, [4.5 / 4, 3.5 / 4, 4.0 / 4])
+    np.testing.assert_allclose(ratios, [4.5 / 4, 3.5 / 4, 4.0 / 4, 3.0 / 3])  # sample 3 over landing 1 alone
     assert (band.p5, band.p50, band.p95) == pytest.approx((3.5 / 4, 1.0, 4.5 / 4))
     # per-landing quantiles summed would give 1.5 + 4.0 for the upper bound, wider than any sample reached
     assert band.p95 < (1.5 + 4.0) / 4
     assert np.isnan(damage_ratio_band(np.zeros(0), np.zeros((0, 3)))[0].p50)
     with pytest.raises(ValueError, match="shape"):
         damage_ratio_band(nominal, samples[0])
+
+
+def test_a_sample_failed_on_a_few_landings_still_counts_in_a_long_lived_components_band():
+    """19 samples, 1000 landings, each sample failed on one landing (a different one): every sample still counts,
+    over the landings it succeeded on."""
+    rng = np.random.default_rng(7)
+    nominal = rng.uniform(0.5, 2.0, 1000)
+    factors = np.linspace(0.8, 1.25, 19)
+    samples = nominal[:, None] * factors
+    samples[np.arange(19) * 50, np.arange(19)] = np.nan
+    band, ratios = damage_ratio_band(nominal, samples)
+    np.testing.assert_allclose(ratios, factors)
+    assert (band.p5, band.p95) == pytest.approx((0.8, 1.25))
+    assert np.isnan(damage_ratio_band(nominal[:2], np.full((2, 19), np.nan))[0].p50)  # no sample left
 
 
 def test_observer_error_scales_each_load_component_of_a_sample():

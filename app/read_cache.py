@@ -66,9 +66,9 @@ log = logging.getLogger(__name__)
 
 
 #: how long a bump may wait for Redis, s: it runs after a commit, before the session gives its connection back
-BUMP_TIMEOUT_S = 0.1
+BUMP_TIMEOUT_S = 0.25
 #: after a failed bump, bumps are skipped this long, s (a hung Redis would otherwise cost every commit the timeout)
-BUMP_BACKOFF_S = 5.0
+BUMP_BACKOFF_S = 2.0
 _bump_skipped_until = 0.0
 
 
@@ -190,12 +190,10 @@ class ReadCache:
         self.kept_bytes = 0
 
     def _keep(self, key: tuple[Any, ...], version: int, answer: _Answer) -> None:
-        """Keep ``answer`` under ``key``: a newer data version drops every answer kept under an older one (no
-        request asks for those again); then the oldest go until at most :data:`MAX_ENTRIES` answers and
-        :data:`MAX_KEPT_BYTES` are kept."""
-        if version < self.version:
-            return  # computed under a version already superseded here
-        if version > self.version:
+        """Keep ``answer`` under ``key``: another data version than the kept answers' drops them all (after a write
+        no request asks for those again; after a Redis restart the counter starts anew); then the oldest go until
+        at most :data:`MAX_ENTRIES` answers and :data:`MAX_KEPT_BYTES` are kept."""
+        if version != self.version:  # a newer one (a write), or an older one (Redis restarted and counts anew)
             self._drop_all()
             self.version = version
         replaced = self.answers.pop(key, None)

@@ -272,8 +272,9 @@ def test_answers_of_a_superseded_data_version_are_not_kept_and_the_bytes_are_bou
         assert len(cache.answers) == 10 and cache.kept_bytes == 10_000
         await get(cache, "/v1/components/0", 2)  # a write happened: the version-1 answers are dead
         assert len(cache.answers) == 1 and cache.kept_bytes == 1000
-        await get(cache, "/v1/components/1", 1)  # computed under the superseded version: not kept
-        assert len(cache.answers) == 1
+        await get(cache, "/v1/components/1", 1)  # an older version again (Redis restarted, counting anew): kept
+        assert list(cache.answers) == [(1, 1, "/v1/components/1", b"")]
+        await get(cache, "/v1/components/0", 2)
         monkeypatch.setattr(read_cache, "MAX_KEPT_BYTES", 3500)
         for i in range(10):
             await get(cache, f"/v1/components/{i}", 2)

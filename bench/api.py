@@ -565,6 +565,10 @@ def main() -> None:
     )
     for r in rows:
         verdict = ("PASS" if r["p99_ms"] <= P99_GOAL_MS else "NOT MET") if r["clients"] == 50 else ""
+        if verdict and r["endpoint"] not in (BASELINE, DISTINCT):  # one URL repeated: the read cache answers it
+            verdict += " (kept answers)"
+        elif verdict and r["endpoint"] == DISTINCT:
+            verdict += " (computed)"
         growth = f"{r['p99_vs_fewer_flights']:6.2f}" if "p99_vs_fewer_flights" in r else f"{'':6}"
         print(
             f"{r['flights']:>7} {r['endpoint']:<52} {r['clients']:>7} {r['load_1min']:>5.1f} {r['requests']:>6} "

@@ -117,8 +117,8 @@ def worker_channel_rows(scratch: Path, seconds: int) -> list[dict[str, object]]:
     print(f"\nworker read of a {seconds} s full recorder file ({before['parameters']} parameters, HDF5)")
     print(f"{'case':36} {'file MB':>8} {'peak RSS MB':>12} {'s':>7} {'RSS vs before':>14} {'time vs before':>15}")
     for r in rows:
-        r["rss_ratio"] = float(r["peak_rss_mb"]) / float(before["peak_rss_mb"])  # type: ignore[arg-type]
-        r["time_ratio"] = float(r["seconds"]) / float(before["seconds"])  # type: ignore[arg-type]
+        r["rss_ratio"] = float(r["peak_rss_mb"]) / float(before["peak_rss_mb"])
+        r["time_ratio"] = float(r["seconds"]) / float(before["seconds"])
         print(
             f"{r['case']:36} {r['file_mb']:8.1f} {r['peak_rss_mb']:12.1f} {r['seconds']:7.2f} "
             f"{r['rss_ratio']:13.2f}x {r['time_ratio']:14.2f}x"

@@ -149,7 +149,7 @@ def reconfigure(monkeypatch: pytest.MonkeyPatch) -> Callable[..., object]:
     """``reconfigure(max_upload_bytes=1000)`` sets ``GEARLIFE_*`` env vars, clears caches, returns new Settings."""
     from app.config import get_settings
 
-    def apply(**values: object):  # type: ignore[no-untyped-def]
+    def apply(**values: object):
         for name, value in values.items():
             monkeypatch.setenv(f"GEARLIFE_{name.upper()}", str(value))
         clear_caches()
@@ -159,7 +159,7 @@ def reconfigure(monkeypatch: pytest.MonkeyPatch) -> Callable[..., object]:
 
 
 @pytest.fixture
-def settings(tmp_path: Path, database_url: str, broker_url: str, reconfigure: Callable[..., object]):  # type: ignore[no-untyped-def]
+def settings(tmp_path: Path, database_url: str, broker_url: str, reconfigure: Callable[..., object]):
     """Settings for this test: its own database, broker (flushed), data and storage dirs.
 
     Set through ``GEARLIFE_*`` environment variables, so child processes see the same configuration.
@@ -176,7 +176,7 @@ def settings(tmp_path: Path, database_url: str, broker_url: str, reconfigure: Ca
 
 
 @pytest.fixture
-def db_session(settings) -> Iterator[Session]:  # type: ignore[no-untyped-def]
+def db_session(settings) -> Iterator[Session]:
     """A session on the test database (closed afterwards)."""
     from app.db import get_sessionmaker
 
@@ -185,7 +185,7 @@ def db_session(settings) -> Iterator[Session]:  # type: ignore[no-untyped-def]
 
 
 @pytest.fixture
-def client(settings):  # type: ignore[no-untyped-def]
+def client(settings):
     """A TestClient on a fresh ``create_app()``."""
     from fastapi.testclient import TestClient
 
@@ -203,7 +203,7 @@ def operator_factory(db_session: Session) -> Callable[..., object]:
     """``operator_factory(name=None) -> Operator`` (committed)."""
     from app.auth.service import create_operator
 
-    def make(name: str | None = None):  # type: ignore[no-untyped-def]
+    def make(name: str | None = None):
         return create_operator(db_session, name or f"operator-{secrets.token_hex(3)}")
 
     return make
@@ -214,7 +214,7 @@ def api_key_factory(db_session: Session) -> Callable[..., str]:
     """``api_key_factory(operator, scopes=("read", "upload", "admin")) -> plaintext key`` (committed)."""
     from app.auth.service import create_api_key
 
-    def make(operator, scopes: tuple[str, ...] = ALL_SCOPES, label: str = "test") -> str:  # type: ignore[no-untyped-def]
+    def make(operator, scopes: tuple[str, ...] = ALL_SCOPES, label: str = "test") -> str:
         return create_api_key(db_session, operator.id, list(scopes), label)[1]
 
     return make
@@ -234,7 +234,7 @@ class Tenant:
 
 
 @pytest.fixture
-def tenant_factory(settings, operator_factory, api_key_factory) -> Callable[..., Tenant]:  # type: ignore[no-untyped-def]
+def tenant_factory(settings, operator_factory, api_key_factory) -> Callable[..., Tenant]:
     """``tenant_factory(scopes=ALL_SCOPES, name=None) -> Tenant`` (a new operator with one key)."""
 
     def make(scopes: tuple[str, ...] = ALL_SCOPES, name: str | None = None) -> Tenant:

@@ -16,7 +16,7 @@ CHECKS = [not_a_server_error, response_schema_conformance, content_type_conforma
 
 
 @pytest.fixture
-def seeded(client, tenant, tmp_path):  # type: ignore[no-untyped-def]
+def seeded(client, tenant, tmp_path):
     """Rows with low ids (aircraft, component, log-card entry, flight), so generated ids sometimes hit."""
     h = tenant.headers
     body = {"registration": "D-AGLA", "msn": "5012", "aircraft_type": "A320-214"}
@@ -54,7 +54,7 @@ def fuzz_every_operation(headers: dict[str, str]) -> tuple[int, int, list[str]]:
             derandomize=True,
             database=None,
         )
-        def run(case) -> None:  # type: ignore[no-untyped-def]
+        def run(case) -> None:
             nonlocal sent
             sent += 1
             case.call_and_validate(headers=headers, checks=CHECKS)
@@ -67,7 +67,7 @@ def fuzz_every_operation(headers: dict[str, str]) -> tuple[int, int, list[str]]:
 
 
 @pytest.mark.parametrize("scopes", [("read",), ("read", "upload", "admin")], ids=["read-only", "every-scope"])
-def test_no_server_error_and_every_response_in_the_spec(scopes, seeded, api_key_factory, db_session) -> None:  # type: ignore[no-untyped-def]
+def test_no_server_error_and_every_response_in_the_spec(scopes, seeded, api_key_factory, db_session) -> None:
     from app.auth.tables import Operator
 
     key = api_key_factory(db_session.get(Operator, seeded.operator_id), scopes)

@@ -6,7 +6,7 @@ import time
 from datetime import UTC, datetime, timedelta
 
 
-def test_key_life_cycle_through_the_api(client, tenant, other_tenant) -> None:  # type: ignore[no-untyped-def]
+def test_key_life_cycle_through_the_api(client, tenant, other_tenant) -> None:
     h = tenant.header
     made = client.post("/v1/api-keys", json={"scopes": ["upload"], "label": "integration"}, headers=tenant.headers)
     assert made.status_code == 201 and made.json()["key"].startswith("gl_")
@@ -34,7 +34,7 @@ def test_key_life_cycle_through_the_api(client, tenant, other_tenant) -> None:  
     assert len(client.get("/v1/api-keys", headers=other_tenant.headers).json()["items"]) == 1
 
 
-def test_an_expired_key_is_refused(client, tenant) -> None:  # type: ignore[no-untyped-def]
+def test_an_expired_key_is_refused(client, tenant) -> None:
     soon = datetime.now(UTC) + timedelta(seconds=3)  # time enough for the first use on a loaded machine
     body = {"scopes": ["read"], "expires_at": soon.isoformat()}
     made = client.post("/v1/api-keys", json=body, headers=tenant.headers).json()
@@ -44,13 +44,13 @@ def test_an_expired_key_is_refused(client, tenant) -> None:  # type: ignore[no-u
     assert client.get(f"/v1/api-keys/{made['id']}", headers=tenant.headers).json()["status"] == "expired"
 
 
-def test_key_management_needs_the_admin_scope(client, tenant_factory) -> None:  # type: ignore[no-untyped-def]
+def test_key_management_needs_the_admin_scope(client, tenant_factory) -> None:
     reader = tenant_factory(("read", "upload"))
     assert client.get("/v1/api-keys", headers=reader.headers).status_code == 403
     assert client.post("/v1/api-keys", json={"scopes": ["admin"]}, headers=reader.headers).status_code == 403
 
 
-def test_a_burst_of_requests_looks_the_key_up_once(client, tenant) -> None:  # type: ignore[no-untyped-def]
+def test_a_burst_of_requests_looks_the_key_up_once(client, tenant) -> None:
     from sqlalchemy import event
 
     from app.db import get_engine
@@ -61,7 +61,7 @@ def test_a_burst_of_requests_looks_the_key_up_once(client, tenant) -> None:  # t
     assert sum("FROM api_keys" in sql for sql in statements) == 1
 
 
-def test_a_key_revoked_while_a_look_up_of_it_is_in_flight_is_refused_at_once(client, tenant, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+def test_a_key_revoked_while_a_look_up_of_it_is_in_flight_is_refused_at_once(client, tenant, monkeypatch) -> None:
     """The look-up read the key before the revocation and finished after it: it must not remember the key, or
     this process accepts the revoked key (and serves it kept answers) for up to ``PRINCIPAL_CACHE``."""
     import threading
@@ -73,7 +73,7 @@ def test_a_key_revoked_while_a_look_up_of_it_is_in_flight_is_refused_at_once(cli
     read, release = threading.Event(), threading.Event()
     authenticate = service.authenticate
 
-    def slow_authenticate(session, presented):  # type: ignore[no-untyped-def]
+    def slow_authenticate(session, presented):
         key = authenticate(session, presented)  # still active when read
         read.set()
         release.wait(10)
@@ -92,7 +92,7 @@ def test_a_key_revoked_while_a_look_up_of_it_is_in_flight_is_refused_at_once(cli
     assert refused.status_code == 401 and refused.headers["content-type"] == "application/problem+json"
 
 
-def test_a_request_sent_after_a_revocation_does_not_join_an_older_look_up_of_the_key(  # type: ignore[no-untyped-def]
+def test_a_request_sent_after_a_revocation_does_not_join_an_older_look_up_of_the_key(
     client, tenant, monkeypatch
 ) -> None:
     """Concurrent requests of a key share one look-up (the gate), but not one begun before the key was revoked in
@@ -106,7 +106,7 @@ def test_a_request_sent_after_a_revocation_does_not_join_an_older_look_up_of_the
     read, release = threading.Event(), threading.Event()
     authenticate = service.authenticate
 
-    def slow_authenticate(session, presented):  # type: ignore[no-untyped-def]
+    def slow_authenticate(session, presented):
         key = authenticate(session, presented)  # still active when read
         read.set()
         release.wait(10)

@@ -6,7 +6,7 @@ from __future__ import annotations
 from concurrent.futures import ThreadPoolExecutor
 
 
-def test_fifty_concurrent_clients_are_all_answered(client, tenant, settings) -> None:  # type: ignore[no-untyped-def]
+def test_fifty_concurrent_clients_are_all_answered(client, tenant, settings) -> None:
     assert settings.db_pool_size < 50  # more clients than connections (and than the pool and its overflow)
     for n in range(3):
         client.post(
@@ -20,7 +20,7 @@ def test_fifty_concurrent_clients_are_all_answered(client, tenant, settings) -> 
     assert statuses == [200] * len(paths)
 
 
-def test_no_connection_in_time_is_a_503_problem(client, tenant, reconfigure, caplog) -> None:  # type: ignore[no-untyped-def]
+def test_no_connection_in_time_is_a_503_problem(client, tenant, reconfigure, caplog) -> None:
     from app.db import get_engine
 
     reconfigure(db_pool_size=1, db_pool_timeout_s=0.2)

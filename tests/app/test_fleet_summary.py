@@ -13,7 +13,7 @@ from tests.app.test_processing_fatigue import T0, Fleet
 
 
 @pytest.fixture
-def two_gears(client, tenant, settings, db_session):  # type: ignore[no-untyped-def]
+def two_gears(client, tenant, settings, db_session):
     """D-AGLA's MLG-L strut, new when monitoring began, and D-AGLB's, inducted at 5,000 cycles (one cycle
     short of its life limit after three landings), three observed landings each; the other positions empty."""
     gears = {}
@@ -28,11 +28,11 @@ def two_gears(client, tenant, settings, db_session):  # type: ignore[no-untyped-
     return gears
 
 
-def fleet_page(client, tenant, **params):  # type: ignore[no-untyped-def]
+def fleet_page(client, tenant, **params):
     return client.get("/v1/fleet/gears", params=params, headers=tenant.headers).raise_for_status().json()
 
 
-def test_the_fleet_sorts_by_the_fatigue_including_imputed_damage(client, tenant, two_gears) -> None:  # type: ignore[no-untyped-def]
+def test_the_fleet_sorts_by_the_fatigue_including_imputed_damage(client, tenant, two_gears) -> None:
     items = fleet_page(client, tenant, sort="fatigue_index_with_imputed")["items"]
     fitted = [g for g in items if g["component_id"] is not None]
     assert [g["component_id"] for g in items[:2]] == [two_gears["D-AGLB"], two_gears["D-AGLA"]]  # empty ones last
@@ -54,8 +54,8 @@ def test_the_fleet_sorts_by_the_fatigue_including_imputed_damage(client, tenant,
     assert remaining == sorted(remaining)
 
 
-def test_the_fleet_is_filtered_by_status(client, tenant, two_gears) -> None:  # type: ignore[no-untyped-def]
-    def ids(**params):  # type: ignore[no-untyped-def]
+def test_the_fleet_is_filtered_by_status(client, tenant, two_gears) -> None:
+    def ids(**params):
         page = fleet_page(client, tenant, coming_due_remaining_cycles=0, **params)
         return [g["component_id"] for g in page["items"]], page["total"]
 
@@ -71,7 +71,7 @@ def test_the_fleet_is_filtered_by_status(client, tenant, two_gears) -> None:  # 
     assert refused.status_code == 422
 
 
-def test_the_imputed_rate_is_the_percentile_of_the_part_numbers_landings(client, tenant, two_gears) -> None:  # type: ignore[no-untyped-def]
+def test_the_imputed_rate_is_the_percentile_of_the_part_numbers_landings(client, tenant, two_gears) -> None:
     increments = []
     for component_id in two_gears.values():
         history = client.get(f"/v1/components/{component_id}/fatigue/history", headers=tenant.headers).json()
@@ -86,12 +86,12 @@ def test_the_imputed_rate_is_the_percentile_of_the_part_numbers_landings(client,
     assert gear.json()["fatigue"]["coverage"]["imputation"] == "P95 of 6 observed landings of P/N 201-MLG"
 
 
-def _aircraft(client, tenant, registration: str) -> int:  # type: ignore[no-untyped-def]
+def _aircraft(client, tenant, registration: str) -> int:
     page = client.get("/v1/aircraft", params={"registration": registration}, headers=tenant.headers).json()
     return page["items"][0]["id"]
 
 
-def test_a_cycle_reading_on_one_strut_reaches_the_other_struts_of_the_aircraft(  # type: ignore[no-untyped-def]
+def test_a_cycle_reading_on_one_strut_reaches_the_other_struts_of_the_aircraft(
     client, tenant, settings, db_session
 ) -> None:
     from app.db import get_sessionmaker
@@ -102,7 +102,7 @@ def test_a_cycle_reading_on_one_strut_reaches_the_other_struts_of_the_aircraft( 
     fleet = Fleet(db_session, tenant.operator_id, settings.resolved_storage_dir)
     left, right = fleet.component("L"), fleet.component("R")
 
-    def log(component, event: str, position: str, at, cycles: int) -> None:  # type: ignore[no-untyped-def]
+    def log(component, event: str, position: str, at, cycles: int) -> None:
         entry = {"event": event, "aircraft_id": fleet.aircraft.id, "position": position, "aircraft_cycles": cycles}
         url = f"/v1/components/{component.id}/log-card"
         client.post(url, json={**entry, "performed_at": at.isoformat()}, headers=tenant.headers).raise_for_status()
@@ -126,7 +126,7 @@ def test_a_cycle_reading_on_one_strut_reaches_the_other_struts_of_the_aircraft( 
     )
 
 
-def test_a_strut_past_its_certified_life_is_exceeded_before_any_landing_is_counted(  # type: ignore[no-untyped-def]
+def test_a_strut_past_its_certified_life_is_exceeded_before_any_landing_is_counted(
     client, tenant, settings, db_session
 ) -> None:
     """Certified life does not need flight data: a strut inducted past its life limit, no landing observed yet,

@@ -18,7 +18,7 @@ from app.observability.logs import JsonFormatter
 from tests.e2e.helpers import qar_file, upload
 
 
-def scrape(client) -> dict[tuple[str, tuple], float]:  # type: ignore[no-untyped-def]
+def scrape(client) -> dict[tuple[str, tuple], float]:
     response = client.get("/metrics")
     assert response.status_code == 200 and response.headers["content-type"].startswith("text/plain")
     return {
@@ -28,11 +28,11 @@ def scrape(client) -> dict[tuple[str, tuple], float]:  # type: ignore[no-untyped
     }
 
 
-def sample(values, name, **labels) -> float:  # type: ignore[no-untyped-def]
+def sample(values, name, **labels) -> float:
     return values.get((name, tuple(sorted(labels.items()))), 0.0)
 
 
-def test_requests_are_counted_by_route_template_and_status(client, tenant):  # type: ignore[no-untyped-def]
+def test_requests_are_counted_by_route_template_and_status(client, tenant):
     before = scrape(client)
     for _ in range(3):
         assert client.get("/v1/aircraft", headers=tenant.headers).status_code == 200
@@ -40,7 +40,7 @@ def test_requests_are_counted_by_route_template_and_status(client, tenant):  # t
     assert client.get("/v1/aircraft/987654", headers=tenant.headers).status_code == 404
     after = scrape(client)
 
-    def delta(name, **labels):  # type: ignore[no-untyped-def]
+    def delta(name, **labels):
         return sample(after, name, **labels) - sample(before, name, **labels)
 
     total = "gearlife_http_requests_total"
@@ -51,13 +51,13 @@ def test_requests_are_counted_by_route_template_and_status(client, tenant):  # t
     assert delta(count, method="GET", route="/v1/aircraft") == 3
 
 
-def test_request_id_is_echoed_or_made(client):  # type: ignore[no-untyped-def]
+def test_request_id_is_echoed_or_made(client):
     assert client.get("/health/live", headers={"X-Request-ID": "abc-123"}).headers["X-Request-ID"] == "abc-123"
     made = client.get("/health/live", headers={"X-Request-ID": "no spaces please"}).headers["X-Request-ID"]
     assert len(made) == 32 and made != client.get("/health/live").headers["X-Request-ID"]
 
 
-def test_backlog_queue_depth_and_processing_lag(client, tenant, tmp_path, settings):  # type: ignore[no-untyped-def]
+def test_backlog_queue_depth_and_processing_lag(client, tenant, tmp_path, settings):
     from app.processing.queue import celery_app, use_broker
 
     previous = celery_app.conf.broker_url
@@ -68,7 +68,7 @@ def test_backlog_queue_depth_and_processing_lag(client, tenant, tmp_path, settin
         use_broker(previous)
 
 
-def check_backlog(client, tenant, tmp_path) -> None:  # type: ignore[no-untyped-def]
+def check_backlog(client, tenant, tmp_path) -> None:
     idle = scrape(client)
     assert sample(idle, "gearlife_processing_lag_seconds") == 0.0
     body = {"registration": "D-AGLA", "msn": "5012", "aircraft_type": "A320-214"}
@@ -112,7 +112,7 @@ HTTP_REQUESTS.labels("GET", "/probe", "200").inc(int(sys.argv[1]))
 """
 
 
-def test_several_processes_add_up_in_multiprocess_mode(tmp_path, settings):  # type: ignore[no-untyped-def]
+def test_several_processes_add_up_in_multiprocess_mode(tmp_path, settings):
     (tmp_path / "metrics").mkdir()
     env = {**os.environ, "PROMETHEUS_MULTIPROC_DIR": str(tmp_path / "metrics")}
     for n in (2, 5):

@@ -31,13 +31,13 @@ from tests.e2e.helpers import upload
 VERSION_WITHOUT_MASS_CHECK = "observer-1.0"
 
 
-def gross_weight_in_grams(path) -> None:  # type: ignore[no-untyped-def]
+def gross_weight_in_grams(path) -> None:
     """20 s with every channel the observer requires and a weight-on-wheels step at 10 s, the gross weight
     recorded in grams on a kg column (x1000): observer-1.0 observed it, later versions refuse it."""
     flight = FlightData(attributes={"tailmark": "D-AGLA", "start_datetime": "2026-03-01T10:15:00+00:00"})
     seconds = 20
 
-    def add(name: str, value: float | np.ndarray, rate: float, units: str, **states) -> None:  # type: ignore[no-untyped-def]
+    def add(name: str, value: float | np.ndarray, rate: float, units: str, **states) -> None:
         data = np.full(int(seconds * rate), value, dtype=float) if np.ndim(value) == 0 else value
         flight.add(Parameter(name, data, rate, units=units, **states))
 
@@ -56,7 +56,7 @@ def gross_weight_in_grams(path) -> None:  # type: ignore[no-untyped-def]
     write_hdf5(flight, path)
 
 
-def test_an_observation_made_under_older_observer_rules_is_recomputed(client, tenant, db_session, tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_an_observation_made_under_older_observer_rules_is_recomputed(client, tenant, db_session, tmp_path) -> None:
     """Review F3: a flight observed before the gross-weight check stayed ``processed`` with loads from a weight
     in the wrong unit, since its cached observation kept being reused. Stored under observer-1.0, it is not
     reused: the admin recompute processes the flight again, and it fails naming the weight."""
@@ -106,7 +106,7 @@ def test_an_observation_made_under_older_observer_rules_is_recomputed(client, te
     assert "'Gross Weight' at touchdown is 6e+07 kg, outside the plausible" in flight["error"]
 
 
-def test_landing_loads_are_served_at_their_stored_sample_times(client, tenant, settings, db_session) -> None:  # type: ignore[no-untyped-def]
+def test_landing_loads_are_served_at_their_stored_sample_times(client, tenant, settings, db_session) -> None:
     """The time of every sample is the one stored with the loads, also where the step changes (the observer's
     output steps 0.5 ms at a change of simulation phase) and whatever the peaks say (none stored here)."""
     fleet = Fleet(db_session, tenant.operator_id, settings.resolved_storage_dir)

@@ -13,14 +13,14 @@ from app.processing.tables import RECOMPUTE_FATIGUE, ProcessingJob
 from tests.app.test_processing_fatigue import T0, Fleet
 
 
-def recompute_jobs(session) -> list[ProcessingJob]:  # type: ignore[no-untyped-def]
+def recompute_jobs(session) -> list[ProcessingJob]:
     session.expire_all()
     return list(session.scalars(select(ProcessingJob).where(ProcessingJob.kind == RECOMPUTE_FATIGUE)).all())
 
 
 def test_a_log_card_entry_queues_a_recompute_that_brings_the_component_up_to_date(
     client, tenant, settings, db_session
-) -> None:  # type: ignore[no-untyped-def]
+) -> None:
     fleet = Fleet(db_session, tenant.operator_id, settings.resolved_storage_dir)
     gear = fleet.component("S1")
     for i in range(2):
@@ -44,7 +44,7 @@ def test_a_log_card_entry_queues_a_recompute_that_brings_the_component_up_to_dat
 
 def test_admin_recompute_and_reprocess_are_jobs_of_the_operator_only(
     client, tenant, other_tenant, settings, db_session
-) -> None:  # type: ignore[no-untyped-def]
+) -> None:
     fleet = Fleet(db_session, tenant.operator_id, settings.resolved_storage_dir)
     gear = fleet.component("S1")
     landing = fleet.landing(0)
@@ -63,7 +63,7 @@ def test_admin_recompute_and_reprocess_are_jobs_of_the_operator_only(
     assert client.post(f"/v1/flights/{landing.flight_id}/reprocess", headers=other_tenant.headers).status_code == 404
 
 
-def test_fleet_summary_lists_every_gear_sorted_with_empty_positions_last(client, tenant, settings, db_session) -> None:  # type: ignore[no-untyped-def]
+def test_fleet_summary_lists_every_gear_sorted_with_empty_positions_last(client, tenant, settings, db_session) -> None:
     fleet = Fleet(db_session, tenant.operator_id, settings.resolved_storage_dir)
     gear = fleet.component("S1")
     fleet.entry(gear, "install", T0 - timedelta(days=1), 0)

@@ -48,7 +48,7 @@ def touchdown_loads(seed: int) -> np.ndarray:
 class Fleet:
     """One aircraft, components and stored landings, written straight to the database."""
 
-    def __init__(self, session, operator_id: int, storage_dir, registration: str = "D-AGLA") -> None:  # type: ignore[no-untyped-def]
+    def __init__(self, session, operator_id: int, storage_dir, registration: str = "D-AGLA") -> None:
         self.session, self.operator_id, self.storage_dir = session, operator_id, storage_dir
         self.aircraft = Aircraft(
             operator_id=operator_id,
@@ -76,7 +76,7 @@ class Fleet:
         self.session.commit()
         return component
 
-    def entry(self, component: Component, event: str, at: datetime, cycles: int, supersedes=None) -> LogCardEntry:  # type: ignore[no-untyped-def]
+    def entry(self, component: Component, event: str, at: datetime, cycles: int, supersedes=None) -> LogCardEntry:
         entry = LogCardEntry(
             component_id=component.id,
             event=event,
@@ -151,7 +151,7 @@ class Fleet:
         self.loads[landing.id] = loads
         return landing
 
-    def sync(self, component: Component, recent_checkpoints: int = 0):  # type: ignore[no-untyped-def]
+    def sync(self, component: Component, recent_checkpoints: int = 0):
         """Sync and commit as :func:`app.processing.service.sync` does, at this test's checkpoint step (and
         by default no recent checkpoints, so a late landing replays from a periodic one)."""
         versions = current_versions()
@@ -170,7 +170,7 @@ class Fleet:
         return outcome
 
 
-def offline(landing_loads: list[np.ndarray]):  # type: ignore[no-untyped-def]
+def offline(landing_loads: list[np.ndarray]):
     """The truth: FatigueModel streamed over the histories in order (state, closed damage, assessment)."""
     model = fatigue_model()
     state, closed = model.new_state(), np.zeros(model.shape)
@@ -180,13 +180,13 @@ def offline(landing_loads: list[np.ndarray]):  # type: ignore[no-untyped-def]
     return state, closed, model.assess(closed, state, flight_cycles=len(landing_loads))
 
 
-def stored(session, component: Component):  # type: ignore[no-untyped-def]
+def stored(session, component: Component):
     where = ComponentFatigueState.component_id == component.id
     state = session.scalars(select(ComponentFatigueState).where(where)).one()
     return state, session.get(FatigueResult, state.result_id)
 
 
-def assert_state(row: ComponentFatigueState, state_truth, closed_truth) -> None:  # type: ignore[no-untyped-def]
+def assert_state(row: ComponentFatigueState, state_truth, closed_truth) -> None:
     """The stored streaming state is the offline one: residues exactly, closed damage to rounding."""
     state, closed = unpack_streaming_state(row.streaming_state)
     np.testing.assert_array_equal(state.offsets, state_truth.offsets)
@@ -195,7 +195,7 @@ def assert_state(row: ComponentFatigueState, state_truth, closed_truth) -> None:
 
 
 @pytest.fixture
-def fleet(db_session, operator_factory, settings) -> Fleet:  # type: ignore[no-untyped-def]
+def fleet(db_session, operator_factory, settings) -> Fleet:
     return Fleet(db_session, operator_factory().id, settings.resolved_storage_dir)
 
 
@@ -327,7 +327,7 @@ def test_a_landing_is_counted_once_per_component_and_model_version(fleet: Fleet,
 
 def test_log_card_landings_without_flight_data_are_charged_a_conservative_damage(
     client, tenant, settings, db_session
-) -> None:  # type: ignore[no-untyped-def]
+) -> None:
     fleet = Fleet(db_session, tenant.operator_id, settings.resolved_storage_dir)
     gear = fleet.component("S1")
     fleet.entry(gear, "install", T0 - timedelta(days=1), 0)
@@ -349,7 +349,7 @@ def test_log_card_landings_without_flight_data_are_charged_a_conservative_damage
     assert coverage["remaining_flight_cycles_with_imputed"] == pytest.approx(expected, rel=1e-12)
 
 
-def test_cycles_before_monitoring_are_charged_an_imputed_damage(client, tenant, settings, db_session) -> None:  # type: ignore[no-untyped-def]
+def test_cycles_before_monitoring_are_charged_an_imputed_damage(client, tenant, settings, db_session) -> None:
     fleet = Fleet(db_session, tenant.operator_id, settings.resolved_storage_dir)
     gear = fleet.component("S1", cycles_since_new_at_induction=2000)
     fleet.entry(gear, "install", T0 - timedelta(days=1), 0)
@@ -371,7 +371,7 @@ def test_cycles_before_monitoring_are_charged_an_imputed_damage(client, tenant, 
     assert coverage["remaining_flight_cycles_with_imputed"] < fatigue["remaining_flight_cycles"]
 
 
-def test_fleet_summary_and_history_flag_hard_landings(  # type: ignore[no-untyped-def]
+def test_fleet_summary_and_history_flag_hard_landings(
     fleet: Fleet, db_session, client, api_key_factory, settings
 ) -> None:
     from app.auth.tables import Operator

@@ -14,7 +14,7 @@ COMPONENT = {"part_number": "201587001", "serial_number": "C1", "life_limit_cycl
 
 
 @pytest.fixture
-def component_id(client, tenant) -> int:  # type: ignore[no-untyped-def]
+def component_id(client, tenant) -> int:
     response = client.post("/v1/components", json=COMPONENT, headers=tenant.headers)
     assert response.status_code == 201, response.text
     return int(response.json()["id"])
@@ -30,13 +30,13 @@ def rename_outside_any_session(component_id: int, description: str) -> None:
         )
 
 
-def description(client, tenant, component_id: int) -> str:  # type: ignore[no-untyped-def]
+def description(client, tenant, component_id: int) -> str:
     response = client.get(f"/v1/components/{component_id}", headers=tenant.headers)
     assert response.status_code == 200, response.text
     return str(response.json()["description"])
 
 
-def test_a_repeated_read_is_the_kept_answer_for_at_most_the_ttl(client, tenant, component_id, reconfigure) -> None:  # type: ignore[no-untyped-def]
+def test_a_repeated_read_is_the_kept_answer_for_at_most_the_ttl(client, tenant, component_id, reconfigure) -> None:
     reconfigure(read_cache_ttl_s=3)  # long enough for the next steps on a loaded machine
     started = time.monotonic()
     first = client.get(f"/v1/components/{component_id}", headers=tenant.headers)
@@ -50,7 +50,7 @@ def test_a_repeated_read_is_the_kept_answer_for_at_most_the_ttl(client, tenant, 
     assert description(client, tenant, component_id) == "renamed"
 
 
-def test_the_kept_answer_keeps_its_headers_and_the_route_label(client, tenant, reconfigure, caplog) -> None:  # type: ignore[no-untyped-def]
+def test_the_kept_answer_keeps_its_headers_and_the_route_label(client, tenant, reconfigure, caplog) -> None:
     for n in range(3):
         body = {**AIRCRAFT, "registration": f"D-AGL{n}", "msn": str(n)}
         assert client.post("/v1/aircraft", json=body, headers=tenant.headers).status_code == 201
@@ -60,7 +60,7 @@ def test_the_kept_answer_keeps_its_headers_and_the_route_label(client, tenant, r
     assert routes[-2:] == ["/v1/aircraft", "/v1/aircraft"]
 
 
-def test_a_write_committed_in_a_session_shows_at_once(client, tenant, component_id, db_session, reconfigure) -> None:  # type: ignore[no-untyped-def]
+def test_a_write_committed_in_a_session_shows_at_once(client, tenant, component_id, db_session, reconfigure) -> None:
     from app.fleet.tables import Component
 
     reconfigure(read_cache_ttl_s=60)
@@ -74,7 +74,7 @@ def test_a_write_committed_in_a_session_shows_at_once(client, tenant, component_
     assert description(client, tenant, component_id) == "by the unit of work"
 
 
-def test_a_write_through_the_api_shows_at_once(client, tenant, component_id, reconfigure) -> None:  # type: ignore[no-untyped-def]
+def test_a_write_through_the_api_shows_at_once(client, tenant, component_id, reconfigure) -> None:
     reconfigure(read_cache_ttl_s=60)
     path = f"/v1/components/{component_id}/log-card"
     assert client.get(path, headers=tenant.headers).json()["entries"] == []
@@ -90,7 +90,7 @@ def test_a_write_through_the_api_shows_at_once(client, tenant, component_id, rec
     assert [e["event"] for e in client.get(path, headers=tenant.headers).json()["entries"]] == ["install"]
 
 
-def test_a_kept_answer_stays_with_its_key(client, tenant, other_tenant, tenant_factory, component_id) -> None:  # type: ignore[no-untyped-def]
+def test_a_kept_answer_stays_with_its_key(client, tenant, other_tenant, tenant_factory, component_id) -> None:
     path = f"/v1/components/{component_id}/fatigue"
     uploader = tenant_factory(("upload",))
     for key in (other_tenant, uploader):  # each key used once before: no write (last-used time) in between below
@@ -102,7 +102,7 @@ def test_a_kept_answer_stays_with_its_key(client, tenant, other_tenant, tenant_f
     assert client.get(path, headers=uploader.headers).status_code == 403
 
 
-def test_a_revoked_key_gets_no_kept_answer(client, tenant, component_id) -> None:  # type: ignore[no-untyped-def]
+def test_a_revoked_key_gets_no_kept_answer(client, tenant, component_id) -> None:
     path = f"/v1/components/{component_id}"
     assert client.get(path, headers=tenant.headers).status_code == 200
     key_id = client.get("/v1/api-keys", headers=tenant.headers).json()["items"][0]["id"]
@@ -111,7 +111,7 @@ def test_a_revoked_key_gets_no_kept_answer(client, tenant, component_id) -> None
     assert refused.status_code == 401 and refused.headers["content-type"] == "application/problem+json"
 
 
-def test_without_the_data_version_nothing_is_kept(client, tenant, component_id, reconfigure, caplog) -> None:  # type: ignore[no-untyped-def]
+def test_without_the_data_version_nothing_is_kept(client, tenant, component_id, reconfigure, caplog) -> None:
     reconfigure(redis_url="redis://127.0.0.1:1/0", read_cache_ttl_s=60)  # nothing listens on port 1
     assert description(client, tenant, component_id) == ""
     rename_outside_any_session(component_id, "renamed")
@@ -119,14 +119,14 @@ def test_without_the_data_version_nothing_is_kept(client, tenant, component_id, 
     assert any(r.getMessage().startswith("rate limit not checked") for r in caplog.records)
 
 
-def test_a_ttl_of_zero_keeps_nothing(client, tenant, component_id, reconfigure) -> None:  # type: ignore[no-untyped-def]
+def test_a_ttl_of_zero_keeps_nothing(client, tenant, component_id, reconfigure) -> None:
     reconfigure(read_cache_ttl_s=0)
     assert description(client, tenant, component_id) == ""
     rename_outside_any_session(component_id, "renamed")
     assert description(client, tenant, component_id) == "renamed"
 
 
-def test_no_answer_is_kept_across_a_change_of_settings(client, tenant, component_id, reconfigure) -> None:  # type: ignore[no-untyped-def]
+def test_no_answer_is_kept_across_a_change_of_settings(client, tenant, component_id, reconfigure) -> None:
     reconfigure(read_cache_ttl_s=60)
     assert description(client, tenant, component_id) == ""
     rename_outside_any_session(component_id, "renamed")
@@ -134,7 +134,7 @@ def test_no_answer_is_kept_across_a_change_of_settings(client, tenant, component
     assert description(client, tenant, component_id) == "renamed"
 
 
-def test_concurrent_reads_of_one_view_compute_it_once(client, tenant, component_id, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+def test_concurrent_reads_of_one_view_compute_it_once(client, tenant, component_id, monkeypatch) -> None:
     from concurrent.futures import ThreadPoolExecutor
 
     from app.fleet import service
@@ -142,7 +142,7 @@ def test_concurrent_reads_of_one_view_compute_it_once(client, tenant, component_
     computed = []
     get_component = service.get_component
 
-    def slow_get_component(*args):  # type: ignore[no-untyped-def]
+    def slow_get_component(*args):
         computed.append(1)
         time.sleep(0.3)  # every request below arrives while the first is computing
         return get_component(*args)
@@ -156,7 +156,7 @@ def test_concurrent_reads_of_one_view_compute_it_once(client, tenant, component_
     assert len(computed) == 1
 
 
-def test_past_its_ttl_the_answer_is_served_while_its_successor_is_computed(  # type: ignore[no-untyped-def]
+def test_past_its_ttl_the_answer_is_served_while_its_successor_is_computed(
     client, tenant, component_id, reconfigure, monkeypatch
 ) -> None:
     import threading
@@ -172,7 +172,7 @@ def test_past_its_ttl_the_answer_is_served_while_its_successor_is_computed(  # t
     release = threading.Event()
     get_component = service.get_component
 
-    def held_get_component(*args):  # type: ignore[no-untyped-def]
+    def held_get_component(*args):
         release.wait(10)
         return get_component(*args)
 
@@ -187,7 +187,7 @@ def test_past_its_ttl_the_answer_is_served_while_its_successor_is_computed(  # t
     assert description(client, tenant, component_id) == "renamed"
 
 
-def test_a_keys_last_use_leaves_the_data_version(client, tenant, component_id, db_session, settings) -> None:  # type: ignore[no-untyped-def]
+def test_a_keys_last_use_leaves_the_data_version(client, tenant, component_id, db_session, settings) -> None:
     from app.auth.tables import ApiKey
     from app.broker import broker_client
     from app.db import utcnow
@@ -209,7 +209,7 @@ def test_a_keys_last_use_leaves_the_data_version(client, tenant, component_id, d
     assert version() == before + 1
 
 
-def test_a_writer_bumps_the_data_version_whatever_its_own_ttl(component_id, db_session, settings, reconfigure) -> None:  # type: ignore[no-untyped-def]
+def test_a_writer_bumps_the_data_version_whatever_its_own_ttl(component_id, db_session, settings, reconfigure) -> None:
     """The TTL is the readers' setting: a worker or CLI with the cache off in its environment still bumps."""
     from app.broker import broker_client
     from app.fleet.tables import Component
@@ -222,7 +222,7 @@ def test_a_writer_bumps_the_data_version_whatever_its_own_ttl(component_id, db_s
     assert int(broker_client(settings.broker_url).get(DATA_VERSION_KEY) or 0) == before + 1
 
 
-def test_a_hung_redis_costs_one_commit_the_bump_timeout(component_id, db_session, reconfigure, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+def test_a_hung_redis_costs_one_commit_the_bump_timeout(component_id, db_session, reconfigure, monkeypatch) -> None:
     """A Redis that accepts and never answers: the first commit waits the bump's short timeout, the next ones skip
     the bump (back-off) instead of holding their database connection for the client's 2 s each."""
     import socket
@@ -252,7 +252,7 @@ def test_answers_of_a_superseded_data_version_are_not_kept_and_the_bytes_are_bou
 
     from app import read_cache
 
-    async def view(scope, receive, send) -> None:  # type: ignore[no-untyped-def]
+    async def view(scope, receive, send) -> None:
         await send({"type": "http.response.start", "status": 200, "headers": []})
         await send({"type": "http.response.body", "body": b"x" * 1000})
 
@@ -260,7 +260,7 @@ def test_answers_of_a_superseded_data_version_are_not_kept_and_the_bytes_are_bou
         state = {"principal": SimpleNamespace(key_id=1), "data_version": version}
         scope = {"type": "http", "method": "GET", "path": path, "query_string": b"", "state": state}
 
-        async def ignore(message) -> None:  # type: ignore[no-untyped-def]
+        async def ignore(message) -> None:
             pass
 
         await cache(scope, ignore, ignore)

@@ -17,7 +17,7 @@ AIRCRAFT = {"registration": "D-AGLA", "msn": "1", "aircraft_type": "A320"}
 Receive = Callable[[], Awaitable[dict[str, Any]]]
 
 
-async def call(app, method: str, path: str, headers: dict[str, str], receive: Receive) -> tuple[int, dict[str, Any]]:  # type: ignore[no-untyped-def]
+async def call(app, method: str, path: str, headers: dict[str, str], receive: Receive) -> tuple[int, dict[str, Any]]:
     """Drive the ASGI app directly with ``receive``; returns the status and the JSON body."""
     scope = {
         "type": "http",
@@ -63,13 +63,13 @@ def chunks(*parts: bytes, then_stall: bool = False, on_read: Callable[[int], Non
 
 
 @pytest.fixture
-def app(settings):  # type: ignore[no-untyped-def]
+def app(settings):
     from app.main import create_app
 
     return create_app()
 
 
-def test_no_body_byte_is_read_before_the_key_is_checked(app, tenant) -> None:  # type: ignore[no-untyped-def]
+def test_no_body_byte_is_read_before_the_key_is_checked(app, tenant) -> None:
     async def receive() -> dict[str, Any]:
         raise AssertionError("the body was read before authentication")
 
@@ -81,7 +81,7 @@ def test_no_body_byte_is_read_before_the_key_is_checked(app, tenant) -> None:  #
     assert asyncio.run(call(app, "POST", "/v1/aircraft/1/flights", upload, receive))[0] == 401
 
 
-def test_json_body_size_is_bounded(client, tenant, reconfigure) -> None:  # type: ignore[no-untyped-def]
+def test_json_body_size_is_bounded(client, tenant, reconfigure) -> None:
     reconfigure(max_json_body_bytes=1000)
     padded = {**AIRCRAFT, "msn": "1" + " " * 2000}
     declared = client.post("/v1/aircraft", json=padded, headers=tenant.headers)
@@ -96,14 +96,14 @@ def test_json_body_size_is_bounded(client, tenant, reconfigure) -> None:  # type
     assert client.post("/v1/aircraft", json=AIRCRAFT, headers=tenant.headers).status_code == 201
 
 
-def test_a_stalled_json_body_times_out(app, tenant, reconfigure) -> None:  # type: ignore[no-untyped-def]
+def test_a_stalled_json_body_times_out(app, tenant, reconfigure) -> None:
     reconfigure(body_idle_timeout_s=0.3)
     headers = {**tenant.headers, "content-type": "application/json"}
     status, body = asyncio.run(call(app, "POST", "/v1/aircraft", headers, chunks(b'{"regis', then_stall=True)))
     assert status == 408 and body["type"].endswith("/body-timeout")
 
 
-def test_a_trickled_json_body_is_refused(app, tenant, reconfigure) -> None:  # type: ignore[no-untyped-def]
+def test_a_trickled_json_body_is_refused(app, tenant, reconfigure) -> None:
     reconfigure(body_idle_timeout_s=0.2, body_min_rate_bytes_per_s=1000)
 
     async def trickle() -> dict[str, Any]:
@@ -125,11 +125,11 @@ def multipart_head(boundary: str = "b0undary") -> tuple[dict[str, str], bytes]:
 
 
 @pytest.fixture
-def aircraft_id(client, tenant) -> int:  # type: ignore[no-untyped-def]
+def aircraft_id(client, tenant) -> int:
     return client.post("/v1/aircraft", json=AIRCRAFT, headers=tenant.headers).json()["id"]
 
 
-def test_a_stalled_upload_times_out_and_leaves_nothing(app, tenant, aircraft_id, settings, reconfigure) -> None:  # type: ignore[no-untyped-def]
+def test_a_stalled_upload_times_out_and_leaves_nothing(app, tenant, aircraft_id, settings, reconfigure) -> None:
     settings = reconfigure(body_idle_timeout_s=0.3)
     headers, head = multipart_head()
     receive = chunks(head + b"\x89HD", then_stall=True)
@@ -140,9 +140,7 @@ def test_a_stalled_upload_times_out_and_leaves_nothing(app, tenant, aircraft_id,
     assert not list((settings.resolved_storage_dir / "tmp").glob("upload-*"))
 
 
-def test_no_database_connection_is_held_while_an_upload_streams(  # type: ignore[no-untyped-def]
-    app, tenant, aircraft_id, tmp_path: Path
-) -> None:
+def test_no_database_connection_is_held_while_an_upload_streams(app, tenant, aircraft_id, tmp_path: Path) -> None:
     from app.db import get_engine
 
     headers, head = multipart_head()
@@ -162,7 +160,7 @@ def test_no_database_connection_is_held_while_an_upload_streams(  # type: ignore
     assert held and set(held) == {0}
 
 
-def test_an_upload_only_key_polls_its_own_uploads(client, tenant_factory, tenant, aircraft_id, tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_an_upload_only_key_polls_its_own_uploads(client, tenant_factory, tenant, aircraft_id, tmp_path) -> None:
     from app.auth.service import create_api_key
     from app.db import get_sessionmaker
 
@@ -181,7 +179,7 @@ def test_an_upload_only_key_polls_its_own_uploads(client, tenant_factory, tenant
     assert client.get("/v1/flights", headers=uploader).status_code == 403  # listing still needs read
 
 
-def test_concurrent_requests_of_one_key_look_it_up_once(client, tenant, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+def test_concurrent_requests_of_one_key_look_it_up_once(client, tenant, monkeypatch) -> None:
     import time
     from concurrent.futures import ThreadPoolExecutor
 
@@ -190,7 +188,7 @@ def test_concurrent_requests_of_one_key_look_it_up_once(client, tenant, monkeypa
     looked_up = []
     principal_for = gate.principal_for
 
-    def slow_principal_for(presented):  # type: ignore[no-untyped-def]
+    def slow_principal_for(presented):
         looked_up.append(presented)
         time.sleep(0.3)  # the other requests arrive while the key is looked up
         return principal_for(presented)

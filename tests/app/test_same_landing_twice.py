@@ -11,11 +11,11 @@ from tests.app.test_processing_fatigue import T0, Fleet, offline, stored
 
 
 @pytest.fixture(name="fleet")
-def fleet_fixture(db_session, operator_factory, settings) -> Fleet:  # type: ignore[no-untyped-def]
+def fleet_fixture(db_session, operator_factory, settings) -> Fleet:
     return Fleet(db_session, operator_factory().id, settings.resolved_storage_dir)
 
 
-def copy_of(fleet: Fleet, seed: int, touchdown_offset: timedelta):  # type: ignore[no-untyped-def]
+def copy_of(fleet: Fleet, seed: int, touchdown_offset: timedelta):
     """Another file's observation of a landing: its own file hash and (slightly different) loads."""
     landing = fleet.landing(seed)
     landing.touchdown_at = T0 + touchdown_offset

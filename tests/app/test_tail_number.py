@@ -15,24 +15,24 @@ from tests.app.test_upload import qar_flight
 from tests.fda_files import write_fda_touchdown
 
 
-def aircraft(client, tenant, registration: str) -> int:  # type: ignore[no-untyped-def]
+def aircraft(client, tenant, registration: str) -> int:
     body = {"registration": registration, "msn": registration[-3:], "aircraft_type": "A320"}
     return client.post("/v1/aircraft", json=body, headers=tenant.headers).raise_for_status().json()["id"]
 
 
-def post(client, tenant, aircraft_id: int, path: Path):  # type: ignore[no-untyped-def]
+def post(client, tenant, aircraft_id: int, path: Path):
     with path.open("rb") as fh:
         return client.post(
             f"/v1/aircraft/{aircraft_id}/flights", headers=tenant.headers, files={"file": (path.name, fh, "")}
         )
 
 
-def stored_files(settings) -> list[Path]:  # type: ignore[no-untyped-def]
+def stored_files(settings) -> list[Path]:
     return [p for p in settings.resolved_storage_dir.rglob("*") if p.is_file()]
 
 
 @pytest.mark.parametrize("writer", [write_hdf5, write_csv, write_parquet], ids=["hdf5", "csv", "parquet"])
-def test_a_file_of_another_aircraft_is_refused_naming_both(client, tenant, settings, db_session, tmp_path, writer):  # type: ignore[no-untyped-def]
+def test_a_file_of_another_aircraft_is_refused_naming_both(client, tenant, settings, db_session, tmp_path, writer):
     target = aircraft(client, tenant, "D-AGLB")
     path = tmp_path / "d-agla.qar"
     writer(qar_flight(), path)  # recorded on D-AGLA
@@ -47,7 +47,7 @@ def test_a_file_of_another_aircraft_is_refused_naming_both(client, tenant, setti
     assert db_session.scalar(select(func.count()).select_from(Flight)) == 0
 
 
-def test_flight_data_analyzer_aircraft_info_names_the_aircraft(client, tenant, tmp_path):  # type: ignore[no-untyped-def]
+def test_flight_data_analyzer_aircraft_info_names_the_aircraft(client, tenant, tmp_path):
     path = write_fda_touchdown(tmp_path / "fda.h5")  # aircraft_info: {"Tail Number": "G-FDAX", ...}, pickled
     refused = post(client, tenant, aircraft(client, tenant, "G-FDAY"), path)
     assert refused.status_code == 422 and refused.json()["recorded_tail_number"] == "G-FDAX"
@@ -55,21 +55,21 @@ def test_flight_data_analyzer_aircraft_info_names_the_aircraft(client, tenant, t
 
 
 @pytest.mark.parametrize("recorded", ["D-AGLA", "dagla", "D AGLA"])
-def test_spellings_of_the_same_registration_are_accepted(client, tenant, tmp_path, recorded):  # type: ignore[no-untyped-def]
+def test_spellings_of_the_same_registration_are_accepted(client, tenant, tmp_path, recorded):
     flight = qar_flight()
     flight.attributes["tailmark"] = recorded
     write_hdf5(flight, tmp_path / "f.h5")
     assert post(client, tenant, aircraft(client, tenant, "D-AGLA"), tmp_path / "f.h5").status_code == 202
 
 
-def test_a_file_without_a_tail_number_is_accepted(client, tenant, tmp_path):  # type: ignore[no-untyped-def]
+def test_a_file_without_a_tail_number_is_accepted(client, tenant, tmp_path):
     flight = qar_flight()
     del flight.attributes["tailmark"]
     write_csv(flight, tmp_path / "anonymous.csv")
     assert post(client, tenant, aircraft(client, tenant, "D-AGLB"), tmp_path / "anonymous.csv").status_code == 202
 
 
-def test_sending_a_failed_flight_again_is_checked_against_its_aircraft(client, tenant, db_session, tmp_path):  # type: ignore[no-untyped-def]
+def test_sending_a_failed_flight_again_is_checked_against_its_aircraft(client, tenant, db_session, tmp_path):
     """A re-upload of a failed flight's file re-runs the upload check, the tail number included."""
     target = aircraft(client, tenant, "D-AGLA")
     write_hdf5(qar_flight(), tmp_path / "f.h5")
@@ -82,7 +82,7 @@ def test_sending_a_failed_flight_again_is_checked_against_its_aircraft(client, t
 
 
 @pytest.mark.parametrize("writer", [write_hdf5, write_csv], ids=["hdf5", "csv"])
-def test_large_attributes_before_the_tail_number_do_not_hide_it(client, tenant, tmp_path, writer):  # type: ignore[no-untyped-def]
+def test_large_attributes_before_the_tail_number_do_not_hide_it(client, tenant, tmp_path, writer):
     """The stored attributes are capped (256 KB of JSON, in file order): the tail number is read from the file's
     attributes themselves, so big attributes ahead of it (FDA files carry large pickled ones) cannot skip the check."""
     flight = qar_flight()  # recorded on D-AGLA
@@ -92,7 +92,7 @@ def test_large_attributes_before_the_tail_number_do_not_hide_it(client, tenant, 
     assert response.status_code == 422 and response.json()["recorded_tail_number"] == "D-AGLA"
 
 
-def test_a_file_naming_two_aircraft_is_refused_for_either(client, tenant, tmp_path):  # type: ignore[no-untyped-def]
+def test_a_file_naming_two_aircraft_is_refused_for_either(client, tenant, tmp_path):
     """``tailmark`` and FlightDataAnalyzer's ``aircraft_info`` disagreeing: refused whichever of them the aircraft
     matches (the file's own records contradict each other, so nothing confirms the aircraft)."""
     path = write_fda_touchdown(tmp_path / "fda.h5", tail_number="G-FDAX")
@@ -103,7 +103,7 @@ def test_a_file_naming_two_aircraft_is_refused_for_either(client, tenant, tmp_pa
         assert refused.status_code == 422 and refused.json()["recorded_tail_number"] == other, refused.text
 
 
-def change_registration(client, tenant, aircraft_id: int, registration: str, effective_at: str):  # type: ignore[no-untyped-def]
+def change_registration(client, tenant, aircraft_id: int, registration: str, effective_at: str):
     body = {"registration": registration, "effective_at": effective_at}
     return client.post(f"/v1/aircraft/{aircraft_id}/registration-changes", json=body, headers=tenant.headers)
 
@@ -118,7 +118,7 @@ def recorded_on(tmp_path: Path, tail: str, start: str | None) -> Path:
     return path
 
 
-def test_a_re_registered_aircraft_takes_files_recorded_under_the_registration_in_force_then(client, tenant, tmp_path):  # type: ignore[no-untyped-def]
+def test_a_re_registered_aircraft_takes_files_recorded_under_the_registration_in_force_then(client, tenant, tmp_path):
     """Re-registered D-AGLA -> D-AGLZ on 2025-06-01: a file is checked against the registration in force when it was
     recorded (a day's tolerance either side of the change), one without a recorded start against either."""
     target = aircraft(client, tenant, "D-AGLA")
@@ -146,7 +146,7 @@ def test_a_re_registered_aircraft_takes_files_recorded_under_the_registration_in
     assert [(c["previous_registration"], c["registration"]) for c in history["items"]] == [("D-AGLA", "D-AGLZ")]
 
 
-def test_registration_changes_are_checked(client, tenant, other_tenant):  # type: ignore[no-untyped-def]
+def test_registration_changes_are_checked(client, tenant, other_tenant):
     target = aircraft(client, tenant, "D-AGLA")
     aircraft(client, tenant, "D-AGLB")
     assert change_registration(client, tenant, target, "D-AGLC", "2025-06-01T00:00:00Z").status_code == 201

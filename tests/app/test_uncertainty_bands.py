@@ -27,12 +27,12 @@ SAMPLES = 5  # a band of 5 is min, median and max: the truth below sorts and pic
 
 
 @pytest.fixture
-def banded(reconfigure, settings):  # type: ignore[no-untyped-def]
+def banded(reconfigure, settings):
     return reconfigure(uncertainty_samples=SAMPLES)
 
 
 @pytest.fixture
-def fleet(banded, db_session, tenant) -> Fleet:  # type: ignore[no-untyped-def]
+def fleet(banded, db_session, tenant) -> Fleet:
     return Fleet(db_session, tenant.operator_id, banded.resolved_storage_dir)
 
 
@@ -73,12 +73,12 @@ def truth(nominal: list[float], samples: list[np.ndarray]) -> tuple[float, float
     return float(q[0]), float(q[SAMPLES // 2]), float(q[-1])
 
 
-def refresh(fleet: Fleet, *components) -> None:  # type: ignore[no-untyped-def]
+def refresh(fleet: Fleet, *components) -> None:
     refresh_component_bands(fleet.session, [c.id for c in components], current_versions())
     fleet.session.commit()
 
 
-def band_row(fleet: Fleet, component) -> ComponentBand:  # type: ignore[no-untyped-def]
+def band_row(fleet: Fleet, component) -> ComponentBand:
     return fleet.session.scalars(select(ComponentBand).where(ComponentBand.component_id == component.id)).one()
 
 
@@ -141,7 +141,7 @@ def test_band_counts_the_components_landings_once_through_a_duplicate_and_a_swap
         assert (row.landings_covered, row.landings_counted) == (2, 2)
 
 
-def test_fatigue_views_carry_the_band_and_its_coverage(fleet: Fleet, client, tenant, reconfigure) -> None:  # type: ignore[no-untyped-def]
+def test_fatigue_views_carry_the_band_and_its_coverage(fleet: Fleet, client, tenant, reconfigure) -> None:
     gear = fleet.component("S1")
     fleet.entry(gear, "install", T0 - timedelta(days=1), 0)
     nominal, samples = [], []
@@ -188,7 +188,7 @@ def test_fatigue_views_carry_the_band_and_its_coverage(fleet: Fleet, client, ten
     assert detail["processing"]["landings"][0]["gears"][0]["band"] is None
 
 
-def test_a_component_without_band_rows_has_a_null_band(fleet: Fleet, client, tenant) -> None:  # type: ignore[no-untyped-def]
+def test_a_component_without_band_rows_has_a_null_band(fleet: Fleet, client, tenant) -> None:
     gear = fleet.component("S1")
     fleet.entry(gear, "install", T0 - timedelta(days=1), 0)
     fleet.landing(0)
@@ -206,7 +206,7 @@ def test_a_component_without_band_rows_has_a_null_band(fleet: Fleet, client, ten
 
 def test_a_band_job_racing_a_swap_recompute_leaves_the_new_components_band_complete(
     db_session, operator_factory, settings, reconfigure, monkeypatch
-):  # type: ignore[no-untyped-def]
+):
     from app.db import get_sessionmaker
     from app.processing.engine import current_versions
     from app.processing.jobs import Claim
@@ -251,7 +251,7 @@ def test_a_band_job_racing_a_swap_recompute_leaves_the_new_components_band_compl
     real_lock = bands.lock_components
     raced = []
 
-    def lock_after_the_recompute(session, ids):  # type: ignore[no-untyped-def]
+    def lock_after_the_recompute(session, ids):
         if not raced:
             raced.append(ids)
 
@@ -271,7 +271,7 @@ def test_a_band_job_racing_a_swap_recompute_leaves_the_new_components_band_compl
         session.commit()
     monkeypatch.setattr(bands, "lock_components", real_lock)
 
-    def band(component):  # type: ignore[no-untyped-def]
+    def band(component):
         with get_sessionmaker()() as session:
             row = session.scalars(select(ComponentBand).where(ComponentBand.component_id == component.id)).one()
             return row.landings_covered, row.landings_counted, row.ratio_p50

@@ -18,7 +18,7 @@ from models.flight_data import write_csv
 from tests.app.test_upload import qar_flight
 
 
-def test_a_concurrent_upload_of_the_same_file_keeps_its_stored_file(settings, tenant, client, tmp_path, monkeypatch):  # type: ignore[no-untyped-def]
+def test_a_concurrent_upload_of_the_same_file_keeps_its_stored_file(settings, tenant, client, tmp_path, monkeypatch):
     """Upload A's commit fails; while A decides its file is unreferenced, upload B of the same content moves
     its own file into place and commits. Before the directory lock, A then removed B's file (it had seen its
     own inode just before B replaced it): B's flight pointed at nothing."""
@@ -36,7 +36,7 @@ def test_a_concurrent_upload_of_the_same_file_keeps_its_stored_file(settings, te
         (staging / name).write_bytes(content)
         return StagedFile(staging / name, digest, len(content), content[:64], "f.csv", "text/csv")
 
-    def register(session, upload: StagedFile):  # type: ignore[no-untyped-def]
+    def register(session, upload: StagedFile):
         return service.register_upload(
             session, tenant.operator_id, aircraft, RegistrationHistory("D-AGLA"), None, upload,
             settings.resolved_storage_dir, service.read_limits(settings),
@@ -51,7 +51,7 @@ def test_a_concurrent_upload_of_the_same_file_keeps_its_stored_file(settings, te
 
     real_stat, a_thread, a_stats = os.stat, threading.current_thread(), []
 
-    def stat(path, *args, **kwargs):  # type: ignore[no-untyped-def]
+    def stat(path, *args, **kwargs):
         result = real_stat(path, *args, **kwargs)
         if threading.current_thread() is a_thread and str(path) == str(target):
             a_stats.append(result)
@@ -69,7 +69,7 @@ def test_a_concurrent_upload_of_the_same_file_keeps_its_stored_file(settings, te
                 raise OperationalError("COMMIT", {}, Exception("disk I/O error"))
             real_commit()
 
-        session.commit = failing_commit  # type: ignore[method-assign]
+        session.commit = failing_commit
         try:
             register(session, staged("upload-a.part"))
             raise AssertionError("upload A should have failed")

@@ -15,23 +15,23 @@ AIRCRAFT = {"registration": "D-AGLA", "msn": "1", "aircraft_type": "A320"}
 
 
 @pytest.fixture
-def aircraft_id(client, tenant) -> int:  # type: ignore[no-untyped-def]
+def aircraft_id(client, tenant) -> int:
     return client.post("/v1/aircraft", json=AIRCRAFT, headers=tenant.headers).json()["id"]
 
 
-def send(client, tenant, aircraft_id: int, path: Path):  # type: ignore[no-untyped-def]
+def send(client, tenant, aircraft_id: int, path: Path):
     with path.open("rb") as fh:
         return client.post(
             f"/v1/aircraft/{aircraft_id}/flights", headers=tenant.headers, files={"file": (path.name, fh)}
         )
 
 
-def stored_files(settings) -> list[Path]:  # type: ignore[no-untyped-def]
+def stored_files(settings) -> list[Path]:
     root = settings.resolved_storage_dir
     return [p for p in root.rglob("*") if p.is_file()] if root.exists() else []
 
 
-def test_a_key_over_its_rate_limit_gets_429(client, tenant, other_tenant, reconfigure) -> None:  # type: ignore[no-untyped-def]
+def test_a_key_over_its_rate_limit_gets_429(client, tenant, other_tenant, reconfigure) -> None:
     reconfigure(rate_limit_per_minute=3)
     if time.time() % 60 > 50:  # keep the four requests inside one fixed window
         time.sleep(61 - time.time() % 60)
@@ -42,7 +42,7 @@ def test_a_key_over_its_rate_limit_gets_429(client, tenant, other_tenant, reconf
     assert client.get("/v1/aircraft", headers=other_tenant.headers).status_code == 200  # counted per key
 
 
-def test_concurrent_uploads_per_key_are_capped(client, tenant, aircraft_id, settings, reconfigure, tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_concurrent_uploads_per_key_are_capped(client, tenant, aircraft_id, settings, reconfigure, tmp_path) -> None:
     from anyio.from_thread import start_blocking_portal
 
     from app.auth.service import authenticate
@@ -63,7 +63,7 @@ def test_concurrent_uploads_per_key_are_capped(client, tenant, aircraft_id, sett
 
 def test_the_operator_storage_quota_is_enforced(
     client, tenant, other_tenant, aircraft_id, reconfigure, tmp_path
-) -> None:  # type: ignore[no-untyped-def]
+) -> None:
     first = qar_file(tmp_path, seed=1)
     settings = reconfigure(storage_quota_bytes=first.stat().st_size + 100)
     assert send(client, tenant, aircraft_id, first).status_code == 202
@@ -74,7 +74,7 @@ def test_the_operator_storage_quota_is_enforced(
     assert send(client, other_tenant, other, qar_file(tmp_path, seed=2)).status_code == 202  # per operator
 
 
-def test_uploads_stop_before_the_disk_reserve(client, tenant, aircraft_id, reconfigure, tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_uploads_stop_before_the_disk_reserve(client, tenant, aircraft_id, reconfigure, tmp_path) -> None:
     settings = reconfigure(min_free_disk_bytes=2**62)
     refused = send(client, tenant, aircraft_id, qar_file(tmp_path))
     assert refused.status_code == 507 and refused.json()["type"].endswith("/storage-full")
@@ -82,7 +82,7 @@ def test_uploads_stop_before_the_disk_reserve(client, tenant, aircraft_id, recon
     assert stored_files(settings) == []
 
 
-def test_a_file_whose_rows_were_not_committed_is_removed(  # type: ignore[no-untyped-def]
+def test_a_file_whose_rows_were_not_committed_is_removed(
     client, tenant, aircraft_id, settings, monkeypatch, tmp_path
 ) -> None:
     from sqlalchemy.exc import OperationalError
@@ -106,7 +106,7 @@ def test_a_file_whose_rows_were_not_committed_is_removed(  # type: ignore[no-unt
     assert len(stored_files(settings)) == 1
 
 
-def test_partial_uploads_of_a_dead_process_are_swept_at_start(settings) -> None:  # type: ignore[no-untyped-def]
+def test_partial_uploads_of_a_dead_process_are_swept_at_start(settings) -> None:
     from fastapi.testclient import TestClient
 
     from app.flights.service import staging_dir

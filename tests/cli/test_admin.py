@@ -15,7 +15,7 @@ def invoke(*args: str) -> str:
     return result.stdout.strip()
 
 
-def test_created_key_authenticates_with_its_scopes(settings, client) -> None:  # type: ignore[no-untyped-def]
+def test_created_key_authenticates_with_its_scopes(settings, client) -> None:
     operator_id = invoke("admin", "create-operator", "Acme Air")
     assert operator_id.isdigit()
     reader = invoke("admin", "create-key", "Acme Air", "--scope", "read", "--label", "ops")
@@ -30,7 +30,7 @@ def test_created_key_authenticates_with_its_scopes(settings, client) -> None:  #
     assert client.get("/v1/aircraft", headers={header: "gl_nope_nope"}).status_code == 401
 
 
-def test_admin_errors_are_reported(settings) -> None:  # type: ignore[no-untyped-def]
+def test_admin_errors_are_reported(settings) -> None:
     invoke("admin", "create-operator", "Acme Air")
     duplicate = runner.invoke(cli, ["admin", "create-operator", "Acme Air"])
     assert duplicate.exit_code == 1 and "already exists" in duplicate.output
@@ -40,7 +40,7 @@ def test_admin_errors_are_reported(settings) -> None:  # type: ignore[no-untyped
     assert bad_scope.exit_code == 2 and "unknown scope" in bad_scope.output
 
 
-def test_keys_are_listed_revoked_rotated_and_expire(settings, client) -> None:  # type: ignore[no-untyped-def]
+def test_keys_are_listed_revoked_rotated_and_expire(settings, client) -> None:
     header = settings.api_key_header
     invoke("admin", "create-operator", "Acme Air")
     leaked = invoke("admin", "create-key", "Acme Air", "-s", "read", "--label", "leaked")

@@ -94,7 +94,7 @@ def test_compose_cli_accepts_the_file() -> None:
 @pytest.mark.skipif(
     not os.environ.get("GEARLIFE_TEST_DATABASE", "").startswith("postgresql"), reason="application roles are PostgreSQL"
 )
-def test_the_app_role_reads_and_writes_but_cannot_change_the_schema(settings, tenant) -> None:  # type: ignore[no-untyped-def]
+def test_the_app_role_reads_and_writes_but_cannot_change_the_schema(settings, tenant) -> None:
     """What compose does: the owner migrates and grants (``gearlife migrate --grant-to``), the service runs
     as a role that owns nothing."""
     import secrets

@@ -6,11 +6,11 @@ from app.cli.demo import FLEET, FLIGHTS_PER_AIRCRAFT, KEY_FILE, MAIN_GEAR, load_
 from tests.e2e.helpers import demo_flight_records
 
 
-def total(client, path: str) -> int:  # type: ignore[no-untyped-def]
+def total(client, path: str) -> int:
     return client.get(path, params={"limit": 1}).raise_for_status().json()["total"]
 
 
-def test_demo_is_idempotent(settings, client) -> None:  # type: ignore[no-untyped-def]
+def test_demo_is_idempotent(settings, client) -> None:
     demo_flight_records(settings.data_dir)  # small records instead of simulated touchdowns
 
     components = len(FLEET) * len(MAIN_GEAR)
@@ -34,7 +34,7 @@ def test_demo_is_idempotent(settings, client) -> None:  # type: ignore[no-untype
     assert card["current_installation"]["position"] == "MLG-L"
 
 
-def test_demo_leaves_a_demo_component_the_user_removed_alone(settings, client) -> None:  # type: ignore[no-untyped-def]
+def test_demo_leaves_a_demo_component_the_user_removed_alone(settings, client) -> None:
     demo_flight_records(settings.data_dir)
     load_demo_fleet(settings, client)
     component = client.get("/v1/components", params={"serial_number": f"DEMO-{FLEET[0].msn}-L"}).json()["items"][0]

@@ -42,7 +42,7 @@ def test_help_of_every_command_loads_no_engineering_model(args: tuple[str, ...])
     assert not {"pinocchio", "numba", "h5py"} & set(probe["loaded"]), probe
 
 
-def test_upload_loads_neither_the_models_nor_numpy(tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_upload_loads_neither_the_models_nor_numpy(tmp_path) -> None:
     probe = run_cli(
         "upload", str(tmp_path), "--aircraft", "X", "--api-key", "k", "--url", "http://127.0.0.1:9", "--retries", "0"
     )

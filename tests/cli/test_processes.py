@@ -30,7 +30,7 @@ def test_child_dies_when_parent_is_killed() -> None:
     parent = subprocess.Popen(
         [sys.executable, "-c", PARENT], cwd=ROOT, stdout=subprocess.PIPE, env={**os.environ, "PYTHONPATH": str(ROOT)}
     )
-    child_pid = int(parent.stdout.readline())  # type: ignore[union-attr]
+    child_pid = int(parent.stdout.readline())
     assert alive(child_pid)
     assert os.getsid(child_pid) == child_pid  # own session: a terminal's Ctrl-C goes to the parent only
     parent.send_signal(signal.SIGKILL)

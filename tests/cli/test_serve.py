@@ -63,7 +63,7 @@ def wait_ready(url: str, process: subprocess.Popen[bytes], timeout: float = 60.0
     raise AssertionError(f"{url} not ready within {timeout} s")
 
 
-def process_one_upload(base_url: str, tenant, tmp_path: Path) -> dict[str, Any]:  # type: ignore[no-untyped-def]
+def process_one_upload(base_url: str, tenant, tmp_path: Path) -> dict[str, Any]:
     """Register an aircraft, upload a QAR file and wait until the served worker has processed (or failed) it."""
     with httpx.Client(base_url=base_url, headers=tenant.headers, timeout=10) as api:
         aircraft = api.post("/v1/aircraft", json={"registration": "D-AGLA", "msn": "1", "aircraft_type": "A320"})
@@ -100,7 +100,7 @@ def assert_worker_ran(flight: dict[str, Any]) -> None:
     assert flight["status"] == "failed" and flight["error"].startswith("required channel(s) not recorded")
 
 
-def test_serve_supervises_its_children_and_stops_cleanly(settings: Settings, tenant, monkeypatch, tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_serve_supervises_its_children_and_stops_cleanly(settings: Settings, tenant, monkeypatch, tmp_path) -> None:
     import redis
 
     monkeypatch.delenv("GEARLIFE_REDIS_URL")  # serve starts its own embedded Redis
@@ -156,7 +156,7 @@ def test_serve_supervises_its_children_and_stops_cleanly(settings: Settings, ten
     assert not embedded.embedded_redis_socket.exists()
 
 
-def test_dev_serve_stops_everything_when_the_demo_load_fails(settings: Settings, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+def test_dev_serve_stops_everything_when_the_demo_load_fails(settings: Settings, monkeypatch) -> None:
     monkeypatch.delenv("GEARLIFE_REDIS_URL")
     monkeypatch.setenv("GEARLIFE_MAX_UPLOAD_BYTES", "1000")  # every demo upload is refused (413)
     demo_flight_records(settings.data_dir)
@@ -178,7 +178,7 @@ def test_dev_serve_stops_everything_when_the_demo_load_fails(settings: Settings,
     assert not [pid for pid in seen if alive(pid)], output
 
 
-def test_backgrounded_dev_serve_stops_on_sigint(settings: Settings, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+def test_backgrounded_dev_serve_stops_on_sigint(settings: Settings, monkeypatch) -> None:
     monkeypatch.delenv("GEARLIFE_REDIS_URL")
     demo_flight_records(settings.data_dir)
     port = free_port()

@@ -15,25 +15,25 @@ from tests.live_server import free_port, live_server
 
 
 @pytest.fixture
-def live_api(settings):  # type: ignore[no-untyped-def]
+def live_api(settings):
     with live_server() as url:
         yield url
 
 
 @pytest.fixture
-def aircraft(client, tenant) -> str:  # type: ignore[no-untyped-def]
+def aircraft(client, tenant) -> str:
     body = {"registration": "D-AGLA", "msn": "5012", "aircraft_type": "A320-214"}
     client.post("/v1/aircraft", json=body, headers=tenant.headers).raise_for_status()
     return "D-AGLA"
 
 
-def flights_total(client, tenant) -> int:  # type: ignore[no-untyped-def]
+def flights_total(client, tenant) -> int:
     return client.get("/v1/flights", headers=tenant.headers).raise_for_status().json()["total"]
 
 
 def test_upload_reports_each_file_exits_non_zero_on_rejection_and_resumes(
     live_api, client, tenant, aircraft, tmp_path
-) -> None:  # type: ignore[no-untyped-def]
+) -> None:
     folder = tmp_path / "qar"
     folder.mkdir()
     first, second = qar_file(folder, seconds=10, seed=1), qar_file(folder, seconds=10, seed=2)
@@ -63,7 +63,7 @@ def test_upload_reports_each_file_exits_non_zero_on_rejection_and_resumes(
     assert flights_total(client, tenant) == 2
 
 
-def test_unknown_aircraft_or_unreachable_api_stops_before_any_file(live_api, tenant, tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_unknown_aircraft_or_unreachable_api_stops_before_any_file(live_api, tenant, tmp_path) -> None:
     qar_file(tmp_path, seconds=5)
     runner = CliRunner()
     base = ["upload", str(tmp_path), "--api-key", tenant.key, "--retries", "0"]
@@ -91,11 +91,11 @@ class Flaky(httpx.BaseTransport):
         return self.inner.handle_request(request)
 
 
-def flaky_client(client, tenant, script) -> httpx.Client:  # type: ignore[no-untyped-def]
+def flaky_client(client, tenant, script) -> httpx.Client:
     return httpx.Client(base_url=client.base_url, headers=tenant.headers, transport=Flaky(client._transport, script))
 
 
-def test_transient_failures_are_retried_with_backoff_and_interruption_resumes(client, tenant, aircraft, tmp_path):  # type: ignore[no-untyped-def]
+def test_transient_failures_are_retried_with_backoff_and_interruption_resumes(client, tenant, aircraft, tmp_path):
     for seed in range(3):
         qar_file(tmp_path, seconds=5, seed=seed)
     delays: list[float] = []

@@ -42,7 +42,7 @@ def synth_files(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
 
 
 @pytest.fixture
-def processed_fleet(client, tenant, start_worker, synth_files, reconfigure) -> dict:  # type: ignore[no-untyped-def]  # noqa: F811
+def processed_fleet(client, tenant, start_worker, synth_files, reconfigure) -> dict:  # noqa: F811
     """Aircraft D-AGLA with both main-gear struts installed, its flights uploaded and processed by a worker,
     with Monte Carlo bands of 3 samples."""
     reconfigure(uncertainty_samples=3)
@@ -65,7 +65,7 @@ def processed_fleet(client, tenant, start_worker, synth_files, reconfigure) -> d
 
 
 @pytest.fixture
-def page(tmp_path) -> Iterator:  # type: ignore[no-untyped-def]
+def page(tmp_path) -> Iterator:
     """A page of a fresh Chromium profile; collects console errors and uncaught exceptions."""
     from playwright.sync_api import sync_playwright
 
@@ -79,14 +79,14 @@ def page(tmp_path) -> Iterator:  # type: ignore[no-untyped-def]
             viewport={"width": 1400, "height": 1000},
         )
         page = context.new_page()
-        page.errors = []  # type: ignore[attr-defined]
-        page.on("console", lambda m: m.type == "error" and page.errors.append(f"console: {m.text}"))  # type: ignore[attr-defined]
-        page.on("pageerror", lambda e: page.errors.append(f"page error: {e}"))  # type: ignore[attr-defined]
+        page.errors = []
+        page.on("console", lambda m: m.type == "error" and page.errors.append(f"console: {m.text}"))
+        page.on("pageerror", lambda e: page.errors.append(f"page error: {e}"))
         yield page
         context.close()
 
 
-def screenshot(page, name: str) -> Path:  # type: ignore[no-untyped-def]
+def screenshot(page, name: str) -> Path:
     SCREENSHOTS.mkdir(parents=True, exist_ok=True)
     path = SCREENSHOTS / f"{name}.png"
     page.screenshot(path=str(path), full_page=True)
@@ -94,7 +94,7 @@ def screenshot(page, name: str) -> Path:  # type: ignore[no-untyped-def]
     return path
 
 
-def drawn_plots(page) -> list[dict]:  # type: ignore[no-untyped-def]
+def drawn_plots(page) -> list[dict]:
     """Each uPlot on the page: its title and how many canvas pixels are not blank."""
     return page.evaluate(
         """() => [...document.querySelectorAll('.plot')].map((box) => {
@@ -107,7 +107,7 @@ def drawn_plots(page) -> list[dict]:  # type: ignore[no-untyped-def]
     )
 
 
-def test_fleet_gear_and_flight_pages_show_the_processed_data(client, tenant, processed_fleet, page) -> None:  # type: ignore[no-untyped-def]
+def test_fleet_gear_and_flight_pages_show_the_processed_data(client, tenant, processed_fleet, page) -> None:
     with live_server() as base:
         page.goto(f"{base}/dashboard")
         page.wait_for_selector("#login:not([hidden])")
@@ -181,7 +181,7 @@ def test_fleet_gear_and_flight_pages_show_the_processed_data(client, tenant, pro
     assert page.errors == []
 
 
-def test_landing_loads_endpoint_serves_the_observer_series(client, tenant, processed_fleet, synth_files) -> None:  # type: ignore[no-untyped-def]
+def test_landing_loads_endpoint_serves_the_observer_series(client, tenant, processed_fleet, synth_files) -> None:
     """What the flight view plots is the observer's output for that file, sample for sample, on its time base."""
     from models.flight_data import read_flight_file
     from models.observer import load_aircraft_definition, observe

@@ -72,7 +72,7 @@ def demo_flight_records(data_dir: Path) -> None:
             )
 
 
-def upload(client: httpx.Client, tenant, aircraft_id: int, path: Path) -> httpx.Response:  # type: ignore[no-untyped-def]
+def upload(client: httpx.Client, tenant, aircraft_id: int, path: Path) -> httpx.Response:
     """POST ``path`` as a QAR upload for ``aircraft_id``."""
     with path.open("rb") as fh:
         return client.post(
@@ -82,7 +82,7 @@ def upload(client: httpx.Client, tenant, aircraft_id: int, path: Path) -> httpx.
         )
 
 
-def wait_for_flight(client: httpx.Client, tenant, flight_id: int, timeout: float = 30.0) -> dict[str, Any]:  # type: ignore[no-untyped-def]
+def wait_for_flight(client: httpx.Client, tenant, flight_id: int, timeout: float = 30.0) -> dict[str, Any]:
     """Poll ``GET /v1/flights/{id}`` until the flight is processed or failed."""
     deadline = time.monotonic() + timeout
     while True:

@@ -28,21 +28,21 @@ SAMPLES = 9  # min and max of 9: an 80 % band, enough to bracket the nominal, 9 
 BAND_TIMEOUT_S = 240.0
 
 
-def alone(model: FatigueModel, landing, position: str) -> float:  # type: ignore[no-untyped-def]
+def alone(model: FatigueModel, landing, position: str) -> float:
     """The landing's damage counted from a fresh state, residue included."""
     ground = static_axle_load(position, landing.gross_weight)
     step = model.flight(model.new_state(), landing_load_history(landing.gears[position].axle_load, ground))
     return model.assess(step.damage, step.state, flight_cycles=1).gear_damage
 
 
-def band_jobs(session) -> list[ProcessingJob]:  # type: ignore[no-untyped-def]
+def band_jobs(session) -> list[ProcessingJob]:
     session.expire_all()
     return list(session.scalars(select(ProcessingJob).where(ProcessingJob.kind == UNCERTAINTY_BAND)).all())
 
 
 def test_uploaded_flights_get_bands_equal_to_an_offline_monte_carlo(
     client, tenant, reconfigure, settings, start_worker, db_session, tmp_path
-) -> None:  # type: ignore[no-untyped-def]
+) -> None:
     reconfigure(uncertainty_samples=SAMPLES)
     manifest = generate_dataset(tmp_path / "synth", 2, seed=23, rate=50.0, noise="white", tails=("D-AGLA",))
     paths = [tmp_path / "synth" / e["files"]["qar_hdf5"]["name"] for e in manifest["flights"]]

@@ -21,7 +21,7 @@ from tests.e2e.helpers import qar_file, upload, wait_for_flight
 
 
 @pytest.fixture
-def embedded_redis(reconfigure) -> Iterator[Callable[[], EmbeddedRedis]]:  # type: ignore[no-untyped-def]
+def embedded_redis(reconfigure) -> Iterator[Callable[[], EmbeddedRedis]]:
     """``embedded_redis()`` starts an embedded server (as ``gearlife serve`` configures it) that the API in
     this process and the workers started afterwards use as their broker."""
     started: list[tuple[EmbeddedRedis, Path]] = []
@@ -40,7 +40,7 @@ def embedded_redis(reconfigure) -> Iterator[Callable[[], EmbeddedRedis]]:  # typ
         shutil.rmtree(directory, ignore_errors=True)
 
 
-def test_the_embedded_server_refuses_eval_and_runs_scripts_as_redis_py_sends_them(embedded_redis) -> None:  # type: ignore[no-untyped-def]
+def test_the_embedded_server_refuses_eval_and_runs_scripts_as_redis_py_sends_them(embedded_redis) -> None:
     client = broker_client(embedded_redis().url)
     with pytest.raises(redis.ResponseError, match="unknown command 'EVAL'"):
         client.eval("return 1", 0)
@@ -52,7 +52,7 @@ def test_the_embedded_server_refuses_eval_and_runs_scripts_as_redis_py_sends_the
     lock.release()
 
 
-def test_a_worker_processes_through_the_embedded_server(client, tenant, embedded_redis, start_worker, tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_a_worker_processes_through_the_embedded_server(client, tenant, embedded_redis, start_worker, tmp_path) -> None:
     embedded_redis()
     body = {"registration": "D-AGLA", "msn": "5012", "aircraft_type": "A320-214"}
     aircraft_id = client.post("/v1/aircraft", json=body, headers=tenant.headers).raise_for_status().json()["id"]
@@ -62,7 +62,7 @@ def test_a_worker_processes_through_the_embedded_server(client, tenant, embedded
     assert flight["status"] == "failed" and flight["error"].startswith("required channel(s) not recorded")
 
 
-def test_without_evalsha_a_worker_cannot_start(embedded_redis, settings, monkeypatch, tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_without_evalsha_a_worker_cannot_start(embedded_redis, settings, monkeypatch, tmp_path) -> None:
     """Why scripting stays on: kombu restores unacknowledged messages under a redis-py lock released by a Lua
     script, when the consumer connects. Should kombu stop needing it, this test fails: disable EVALSHA then."""
     monkeypatch.setattr(broker, "DISABLED_COMMANDS", (*broker.DISABLED_COMMANDS, "EVALSHA", "SCRIPT"))

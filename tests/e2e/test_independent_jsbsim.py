@@ -18,7 +18,7 @@ OBSERVE_TIMEOUT_S = 120.0
 
 def test_a_jsbsim_touchdown_uploaded_gives_jsbsims_main_gear_loads(
     client, tenant, reconfigure, start_worker, tmp_path
-) -> None:  # type: ignore[no-untyped-def]
+) -> None:
     touchdown = next(t for t in jsbsim_touchdowns.draw_touchdowns(1, 6) if t.kind == "one_gear")
     jsbsim_touchdowns.write_touchdowns(tmp_path, [touchdown], rate=50.0)
     reconfigure(aircraft_definition=tmp_path / "aircraft.json")

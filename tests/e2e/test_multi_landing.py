@@ -66,7 +66,7 @@ def absolute(flight: FlightData, seconds: float) -> datetime:
     return datetime.fromisoformat(flight.attributes["start_datetime"]) + timedelta(seconds=seconds)
 
 
-def offline(landings: list, position: str) -> tuple[float, float | None]:  # type: ignore[type-arg]
+def offline(landings: list, position: str) -> tuple[float, float | None]:
     """FI and remaining flight cycles of one strut over ``landings`` in order, by the library alone."""
     model = FatigueModel(HotSpotSet.load())
     state, closed = model.new_state(), np.zeros(model.shape)
@@ -79,7 +79,7 @@ def offline(landings: list, position: str) -> tuple[float, float | None]:  # typ
     return assessment.remaining.fatigue_index, remaining.remaining_flight_cycles
 
 
-def test_landing_cycles_and_damage_per_landing_follow_the_log_card(client, tenant, files, start_worker) -> None:  # type: ignore[no-untyped-def]
+def test_landing_cycles_and_damage_per_landing_follow_the_log_card(client, tenant, files, start_worker) -> None:
     aircraft = load_aircraft_definition()
     recorded = {name: read_flight_file(path) for name, path in files.items()}
     observed = {name: observe(flight, aircraft) for name, flight in recorded.items()}

@@ -39,7 +39,7 @@ class SynthFlights:
     paths: list[Path]
     _observed: dict[Path, object]
 
-    def observed(self, path: Path):  # type: ignore[no-untyped-def]
+    def observed(self, path: Path):
         if path not in self._observed:
             self._observed[path] = observe(read_flight_file(path), load_aircraft_definition())
         return self._observed[path]
@@ -68,16 +68,16 @@ def offline_fatigue(flights: SynthFlights, paths: list[Path], position: str) -> 
 
 
 @pytest.fixture
-def fleet(client, tenant) -> dict[str, int]:  # type: ignore[no-untyped-def]
+def fleet(client, tenant) -> dict[str, int]:
     """Aircraft D-AGLA with a main-gear strut installed at each main gear before the first flight."""
     return aircraft_with_main_gears(client, tenant)
 
 
-def fatigue_of(client, tenant, component_id: int) -> dict:  # type: ignore[no-untyped-def]
+def fatigue_of(client, tenant, component_id: int) -> dict:
     return client.get(f"/v1/components/{component_id}/fatigue", headers=tenant.headers).raise_for_status().json()
 
 
-def assert_matches_offline(client, tenant, fleet, synth_flights, paths) -> None:  # type: ignore[no-untyped-def]
+def assert_matches_offline(client, tenant, fleet, synth_flights, paths) -> None:
     for position in MAIN_GEAR:
         served = fatigue_of(client, tenant, fleet[position])["fatigue"]
         fi, remaining, landings = offline_fatigue(synth_flights, paths, position)
@@ -93,7 +93,7 @@ def job_of(session: Session, flight_id: int) -> ProcessingJob:
 
 def test_uploaded_flights_give_the_offline_fatigue_in_any_order_exactly_once(
     client, tenant, fleet, synth_flights, start_worker, db_session
-) -> None:  # type: ignore[no-untyped-def]
+) -> None:
     paths = synth_flights.paths
     uploads = [upload(client, tenant, fleet["aircraft"], path) for path in reversed(paths)]  # latest first
     assert [u.status_code for u in uploads] == [202, 202, 202]
@@ -136,7 +136,7 @@ def test_uploaded_flights_give_the_offline_fatigue_in_any_order_exactly_once(
 
 def test_a_worker_killed_mid_flight_is_replaced_and_nothing_is_counted_twice(
     client, tenant, fleet, synth_flights, start_worker, reconfigure, db_session
-) -> None:  # type: ignore[no-untyped-def]
+) -> None:
     reconfigure(job_heartbeat_interval_s=0.5, job_heartbeat_timeout_s=3, redispatch_grace_s=2, sweep_interval_s=1)
     path = synth_flights.paths[0]
     victim = start_worker()
@@ -167,7 +167,7 @@ def recorded_as(path: Path, renames: dict[str, str], out: Path) -> Path:
 
 def test_a_file_failed_for_an_unmapped_name_is_reprocessed_as_stored_after_a_mapping_fix(
     client, tenant, fleet, synth_flights, start_worker, settings, db_session, tmp_path
-) -> None:  # type: ignore[no-untyped-def]
+) -> None:
     """Its recorder calls the gross weight ``GWT_KG``: the file is stored and fails naming the missing channel;
     the operator's parameter mapping then says what ``GWT_KG`` is, and the stored file itself (not a repaired
     upload) is processed again, giving the fatigue of the flight it records."""
@@ -198,7 +198,7 @@ def test_a_file_failed_for_an_unmapped_name_is_reprocessed_as_stored_after_a_map
 
 def test_a_file_the_observer_cannot_use_fails_with_its_reason(
     client, tenant, fleet, start_worker: Callable, tmp_path
-) -> None:  # type: ignore[no-untyped-def]
+) -> None:
     start_worker()
     flight_id = upload(client, tenant, fleet["aircraft"], qar_file(tmp_path)).json()["flight_id"]
     flight = wait_for_flight(client, tenant, flight_id)

@@ -29,7 +29,7 @@ def sample_flight() -> FlightData:
 
 
 @pytest.fixture
-def queued_job(settings, db_session: Session, operator_factory) -> Callable[[bytes], ProcessingJob]:  # type: ignore[no-untyped-def]
+def queued_job(settings, db_session: Session, operator_factory) -> Callable[[bytes], ProcessingJob]:
     """``queued_job(content) -> ProcessingJob``: stores ``content`` as a flight file of a new flight."""
     operator = operator_factory()
     aircraft = Aircraft(operator_id=operator.id, registration="D-AGLA", msn="1234", aircraft_type="A320")

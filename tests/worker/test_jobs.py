@@ -59,7 +59,7 @@ SUMMARY_STEPS: JobSteps[FlightInputs, FlightSummary] = JobSteps(
 )
 
 
-def run(job_id: int, task_id: str = "task-1", steps: JobSteps = SUMMARY_STEPS) -> str:  # type: ignore[type-arg]
+def run(job_id: int, task_id: str = "task-1", steps: JobSteps = SUMMARY_STEPS) -> str:
     return run_job(get_sessionmaker(), steps, job_id, task_id, expected_errors=INPUT_ERRORS)
 
 
@@ -87,11 +87,11 @@ def test_summary_matches_the_written_flight() -> None:
     ],
 )
 def test_recorded_start_formats(value: object, expected: datetime | None) -> None:
-    assert recorded_start({"start_datetime": value}) == expected  # type: ignore[dict-item]
+    assert recorded_start({"start_datetime": value}) == expected
     assert recorded_start({}) is None
 
 
-def test_a_job_records_its_result_once_claimed(queued_job, sample_csv: bytes, db_session: Session) -> None:  # type: ignore[no-untyped-def]
+def test_a_job_records_its_result_once_claimed(queued_job, sample_csv: bytes, db_session: Session) -> None:
     job = queued_job(sample_csv)
     assert run(job.id) == "succeeded"
     job, flight = reload(db_session, job)
@@ -103,7 +103,7 @@ def test_a_job_records_its_result_once_claimed(queued_job, sample_csv: bytes, db
     assert flight.duration_s == pytest.approx(20.0)
 
 
-def test_second_delivery_is_a_no_op(queued_job, sample_csv: bytes, db_session: Session) -> None:  # type: ignore[no-untyped-def]
+def test_second_delivery_is_a_no_op(queued_job, sample_csv: bytes, db_session: Session) -> None:
     job = queued_job(sample_csv)
     assert run(job.id, "task-1") == "succeeded"
     _, flight = reload(db_session, job)
@@ -114,7 +114,7 @@ def test_second_delivery_is_a_no_op(queued_job, sample_csv: bytes, db_session: S
     assert (job.status, job.attempts, flight.updated_at) == ("succeeded", 1, updated_at)
 
 
-def test_a_superseded_claim_writes_nothing(queued_job, sample_csv: bytes, db_session: Session) -> None:  # type: ignore[no-untyped-def]
+def test_a_superseded_claim_writes_nothing(queued_job, sample_csv: bytes, db_session: Session) -> None:
     job = queued_job(sample_csv)
     now = utcnow()
     first = claim_job(db_session, job.id, PROCESS_FLIGHT, "task-1", now)
@@ -129,13 +129,13 @@ def test_a_superseded_claim_writes_nothing(queued_job, sample_csv: bytes, db_ses
     assert reload(db_session, job)[0].status == "succeeded"
 
 
-def test_claim_is_for_its_kind_only(queued_job, sample_csv: bytes, db_session: Session) -> None:  # type: ignore[no-untyped-def]
+def test_claim_is_for_its_kind_only(queued_job, sample_csv: bytes, db_session: Session) -> None:
     job = queued_job(sample_csv)
     assert claim_job(db_session, job.id, "recompute_fatigue", "task-1", utcnow()) is None
     assert claim_job(db_session, job.id + 1000, PROCESS_FLIGHT, "task-1", utcnow()) is None
 
 
-def test_a_beating_job_is_not_taken_over(queued_job, sample_csv: bytes, db_session: Session) -> None:  # type: ignore[no-untyped-def]
+def test_a_beating_job_is_not_taken_over(queued_job, sample_csv: bytes, db_session: Session) -> None:
     job = queued_job(sample_csv)
     start = utcnow()
     claim = claim_job(db_session, job.id, PROCESS_FLIGHT, "task-1", start)
@@ -146,7 +146,7 @@ def test_a_beating_job_is_not_taken_over(queued_job, sample_csv: bytes, db_sessi
     db_session.rollback()
 
 
-def test_the_heartbeat_thread_beats_while_the_job_runs(queued_job, sample_csv: bytes, db_session: Session) -> None:  # type: ignore[no-untyped-def]
+def test_the_heartbeat_thread_beats_while_the_job_runs(queued_job, sample_csv: bytes, db_session: Session) -> None:
     import time
 
     job = queued_job(sample_csv)
@@ -158,7 +158,7 @@ def test_the_heartbeat_thread_beats_while_the_job_runs(queued_job, sample_csv: b
     assert utcnow() - job.heartbeat_at < timedelta(seconds=5)
 
 
-def test_malformed_file_fails_once_with_a_clear_error(queued_job, db_session: Session) -> None:  # type: ignore[no-untyped-def]
+def test_malformed_file_fails_once_with_a_clear_error(queued_job, db_session: Session) -> None:
     job = queued_job(b"# gearlife-qar-csv 1\nTime [s],Pitch [deg]\n0.0,1.0\n0.1,abc\n")
     assert run(job.id, steps=PROCESS_FLIGHT_STEPS) == "failed"
     job, flight = reload(db_session, job)
@@ -168,7 +168,7 @@ def test_malformed_file_fails_once_with_a_clear_error(queued_job, db_session: Se
     assert run(job.id, "task-2") == "skipped"  # failed is final
 
 
-def test_a_file_the_observer_cannot_use_fails_with_its_reason(queued_job, sample_csv: bytes, db_session) -> None:  # type: ignore[no-untyped-def]
+def test_a_file_the_observer_cannot_use_fails_with_its_reason(queued_job, sample_csv: bytes, db_session) -> None:
     job = queued_job(sample_csv)  # normal acceleration and pitch only
     assert run(job.id, steps=PROCESS_FLIGHT_STEPS) == "failed"
     job, flight = reload(db_session, job)
@@ -178,7 +178,7 @@ def test_a_file_the_observer_cannot_use_fails_with_its_reason(queued_job, sample
 
 def test_missing_stored_file_fails_without_showing_internals(
     queued_job, sample_csv: bytes, settings, db_session: Session
-) -> None:  # type: ignore[no-untyped-def]
+) -> None:
     job = queued_job(sample_csv)
     for path in settings.resolved_storage_dir.iterdir():
         path.unlink()
@@ -188,7 +188,7 @@ def test_missing_stored_file_fails_without_showing_internals(
     assert str(settings.resolved_storage_dir) not in flight.error
 
 
-def test_unexpected_error_fails_as_internal(queued_job, sample_csv: bytes, db_session: Session) -> None:  # type: ignore[no-untyped-def]
+def test_unexpected_error_fails_as_internal(queued_job, sample_csv: bytes, db_session: Session) -> None:
     def broken(_: object) -> object:
         raise ZeroDivisionError("bug")
 
@@ -199,7 +199,7 @@ def test_unexpected_error_fails_as_internal(queued_job, sample_csv: bytes, db_se
     assert "ZeroDivisionError" not in job.error and "bug" not in job.error  # the detail goes to the log only
 
 
-def test_transient_error_propagates_and_the_retry_reclaims(queued_job, sample_csv: bytes, db_session: Session) -> None:  # type: ignore[no-untyped-def]
+def test_transient_error_propagates_and_the_retry_reclaims(queued_job, sample_csv: bytes, db_session: Session) -> None:
     def database_down(_: object) -> object:
         raise OperationalError("SELECT 1", {}, Exception("connection refused"))
 
@@ -214,7 +214,7 @@ def test_transient_error_propagates_and_the_retry_reclaims(queued_job, sample_cs
     assert (job.status, job.attempts, flight.status) == ("succeeded", 2, "processed")
 
 
-def test_redispatch_sends_stale_jobs_only(queued_job, sample_csv: bytes, db_session: Session) -> None:  # type: ignore[no-untyped-def]
+def test_redispatch_sends_stale_jobs_only(queued_job, sample_csv: bytes, db_session: Session) -> None:
     fresh = queued_job(sample_csv)
     old = queued_job(sample_csv + b"0.0,0.0,0.0\n")  # a different file: another flight
     abandoned = queued_job(sample_csv + b"1.0,0.0,0.0\n")
@@ -240,7 +240,7 @@ def test_redispatch_sends_stale_jobs_only(queued_job, sample_csv: bytes, db_sess
 
 
 @pytest.mark.parametrize("name", sorted(refused_corpus(Path("victim.h5"))))
-def test_worker_refuses_the_hostile_corpus_like_the_upload(queued_job, db_session: Session, tmp_path, name) -> None:  # type: ignore[no-untyped-def]
+def test_worker_refuses_the_hostile_corpus_like_the_upload(queued_job, db_session: Session, tmp_path, name) -> None:
     """A hostile file that reached storage (e.g. before the upload check existed) fails with the same reason."""
     victim = write_victim(tmp_path / "victim.h5")
     builder, message = refused_corpus(victim)[name]
@@ -252,7 +252,7 @@ def test_worker_refuses_the_hostile_corpus_like_the_upload(queued_job, db_sessio
 
 
 @pytest.mark.parametrize("name", sorted(accepted_corpus(Path("marker"))))
-def test_hostile_root_attributes_are_stored_bounded(queued_job, db_session: Session, tmp_path, name) -> None:  # type: ignore[no-untyped-def]
+def test_hostile_root_attributes_are_stored_bounded(queued_job, db_session: Session, tmp_path, name) -> None:
     """Array-valued, huge, non-finite, compound and pickled root attributes: stored JSON-safe or left out."""
     marker = tmp_path / "unpickled"
     builder, check = accepted_corpus(marker)[name]
@@ -266,7 +266,7 @@ def test_hostile_root_attributes_are_stored_bounded(queued_job, db_session: Sess
 @pytest.mark.parametrize("mark", [None, STRUCTURE_CHECK_VERSION - 1, STRUCTURE_CHECK_VERSION])
 def test_the_worker_walks_a_file_only_if_the_upload_check_did_not(
     queued_job, db_session: Session, tmp_path, monkeypatch, mark
-) -> None:  # type: ignore[no-untyped-def]
+) -> None:
     """A file that passed the current upload structure check is not walked again; one stored without it (or
     under older rules) is; the summary is the upload check's either way."""
     from models.flight_data import hdf5
@@ -290,7 +290,7 @@ def test_the_worker_walks_a_file_only_if_the_upload_check_did_not(
 
 def test_fda_file_is_recorded_with_its_start_duration_and_safe_attributes(
     queued_job, db_session: Session, tmp_path
-) -> None:  # type: ignore[no-untyped-def]
+) -> None:
     from tests.fda_files import DURATION, START, gzip_file, write_fda_touchdown
 
     job = queued_job(gzip_file(write_fda_touchdown(tmp_path / "touchdown.hdf5")).read_bytes())
@@ -304,7 +304,7 @@ def test_fda_file_is_recorded_with_its_start_duration_and_safe_attributes(
     assert any("Flight Number" in note for note in job.result["notes"])
 
 
-def test_parquet_file_is_recorded(queued_job, db_session: Session, tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_parquet_file_is_recorded(queued_job, db_session: Session, tmp_path) -> None:
     from models.flight_data import write_parquet
 
     from .conftest import sample_flight

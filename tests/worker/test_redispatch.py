@@ -20,7 +20,7 @@ Sent = list[tuple[str, int]]
 
 
 @pytest.fixture
-def backlog(queued_job, sample_csv: bytes, db_session: Session) -> list[int]:  # type: ignore[no-untyped-def]
+def backlog(queued_job, sample_csv: bytes, db_session: Session) -> list[int]:
     """Ids of three jobs queued an hour ago whose publish failed (never reached the broker)."""
     jobs = [queued_job(sample_csv + f"{i}.0,0.0,0.0\n".encode()) for i in range(3)]
     ids = [job.id for job in jobs]

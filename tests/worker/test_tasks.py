@@ -9,15 +9,15 @@ import worker.tasks as tasks
 
 
 @pytest.fixture(autouse=True)
-def _isolated(settings) -> None:  # type: ignore[no-untyped-def]
+def _isolated(settings) -> None:
     """The task builds its session factory from this test's settings."""
 
 
-def flaky(failures: list[Exception]):  # type: ignore[no-untyped-def]
+def flaky(failures: list[Exception]):
     """A stand-in for ``run_job`` raising ``failures`` one per call, then succeeding; records calls."""
     calls: list[str] = []
 
-    def run_job(sessions, steps, job_id, task_id, expected_errors):  # type: ignore[no-untyped-def]
+    def run_job(sessions, steps, job_id, task_id, expected_errors):
         calls.append(task_id)
         if failures:
             raise failures.pop(0)

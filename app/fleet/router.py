@@ -93,7 +93,7 @@ def list_registration_changes(
 ) -> Page[RegistrationChangeRead]:
     """The aircraft's registration changes, oldest first."""
     service.get_aircraft(session, principal.operator_id, aircraft_id)
-    stmt = service.registration_change_query(principal.operator_id, aircraft_id)
+    stmt = service.registration_change_query(aircraft_id)
     return paginate(session, stmt, page, request, response, RegistrationChangeRead)
 
 

@@ -171,12 +171,11 @@ def change_registration(
     return change
 
 
-def registration_change_query(operator_id: int, aircraft_id: int) -> Select[RegistrationChange]:
-    """The changes of one of the operator's aircraft, in effective order (the aircraft checked by the caller)."""
+def registration_change_query(aircraft_id: int) -> Select[RegistrationChange]:
+    """The changes of an aircraft, in effective order (the caller has checked it is the operator's: 404)."""
     return (
         select(RegistrationChange)
-        .join(Aircraft, Aircraft.id == RegistrationChange.aircraft_id)
-        .where(RegistrationChange.aircraft_id == aircraft_id, Aircraft.operator_id == operator_id)
+        .where(RegistrationChange.aircraft_id == aircraft_id)
         .order_by(RegistrationChange.effective_at, RegistrationChange.id)
     )
 

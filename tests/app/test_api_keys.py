@@ -61,9 +61,9 @@ def test_a_burst_of_requests_looks_the_key_up_once(client, tenant) -> None:
     assert sum("FROM api_keys" in sql for sql in statements) == 1
 
 
-def test_a_key_revoked_while_a_look_up_of_it_is_in_flight_is_refused_at_once(client, tenant, monkeypatch) -> None:
-    """The look-up read the key before the revocation and finished after it: it must not remember the key, or
-    this process accepts the revoked key (and serves it kept answers) for up to ``PRINCIPAL_CACHE``."""
+def held_look_up(client, tenant, monkeypatch):
+    """The tenant's key forgotten by this process and its next look-up held once it has read the key (still
+    active): the key's id, the event set when read, the event that releases it, and the real ``authenticate``."""
     import threading
 
     from app.auth import service
@@ -80,6 +80,17 @@ def test_a_key_revoked_while_a_look_up_of_it_is_in_flight_is_refused_at_once(cli
         return key
 
     monkeypatch.setattr(service, "authenticate", slow_authenticate)
+    return key_id, read, release, authenticate
+
+
+def test_a_key_revoked_while_a_look_up_of_it_is_in_flight_is_refused_at_once(client, tenant, monkeypatch) -> None:
+    """The look-up read the key before the revocation and finished after it: it must not remember the key, or
+    this process accepts the revoked key (and serves it kept answers) for up to ``PRINCIPAL_CACHE``."""
+    import threading
+
+    from app.auth import service
+
+    key_id, read, release, authenticate = held_look_up(client, tenant, monkeypatch)
     in_flight = threading.Thread(target=client.get, args=("/v1/aircraft",), kwargs={"headers": tenant.headers})
     in_flight.start()
     assert read.wait(10)
@@ -101,18 +112,7 @@ def test_a_request_sent_after_a_revocation_does_not_join_an_older_look_up_of_the
 
     from app.auth import service
 
-    key_id = client.get("/v1/api-keys", headers=tenant.headers).json()["items"][0]["id"]
-    service.recent_keys.forget(service.hash_key(tenant.key))  # not remembered: the next request looks it up
-    read, release = threading.Event(), threading.Event()
-    authenticate = service.authenticate
-
-    def slow_authenticate(session, presented):
-        key = authenticate(session, presented)  # still active when read
-        read.set()
-        release.wait(10)
-        return key
-
-    monkeypatch.setattr(service, "authenticate", slow_authenticate)
+    key_id, read, release, authenticate = held_look_up(client, tenant, monkeypatch)
     first = threading.Thread(target=client.get, args=("/v1/aircraft",), kwargs={"headers": tenant.headers})
     first.start()
     assert read.wait(10)

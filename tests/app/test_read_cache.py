@@ -224,13 +224,17 @@ def test_a_writer_bumps_the_data_version_whatever_its_own_ttl(component_id, db_s
 
 def test_a_hung_redis_costs_one_commit_the_bump_timeout(component_id, db_session, reconfigure, monkeypatch) -> None:
     """A Redis that accepts and never answers: the first commit waits the bump's short timeout, the next ones skip
-    the bump (back-off) instead of holding their database connection for the client's 2 s each."""
+    the bump (back-off) instead of holding their database connection for the client's 2 s each (counted, not
+    timed: a loaded machine's commit may take longer than a bound would allow)."""
     import socket
 
     from app import read_cache
     from app.fleet.tables import Component
 
     monkeypatch.setattr(read_cache, "_bump_skipped_until", 0.0)
+    asked = []
+    version_client = read_cache._version_client
+    monkeypatch.setattr(read_cache, "_version_client", lambda url: asked.append(url) or version_client(url))
     with socket.socket() as silent:
         silent.bind(("127.0.0.1", 0))
         silent.listen(8)  # connections complete in the backlog; nothing is ever read or answered
@@ -241,7 +245,8 @@ def test_a_hung_redis_costs_one_commit_the_bump_timeout(component_id, db_session
             start = time.monotonic()
             db_session.commit()
             took.append(time.monotonic() - start)
-    assert took[0] < 1.0 and max(took[1:]) < 0.05, took
+    assert took[0] < 1.0, took  # the bump's own timeout, not the client's 2 s
+    assert len(asked) == 1  # the next commits skipped the bump (back-off): no wait at all, whatever the load
 
 
 def test_answers_of_a_superseded_data_version_are_not_kept_and_the_bytes_are_bounded(monkeypatch) -> None:

@@ -21,9 +21,15 @@ import numpy as np
 
 from models.fatigue.design import SURFACE_FINISHES, SurfaceFinish, design_sn_curve
 from models.fatigue.hotspots import HotSpotSet
+from models.fatigue.kernels import accumulate_cycle_damage, negligible_ratio
 from models.fatigue.life import DEFAULT_SCATTER_FACTOR, RemainingLife, remaining_flight_cycles
 from models.fatigue.materials import MATERIALS, Material
-from models.fatigue.meanstress import equivalent_amplitude
+from models.fatigue.meanstress import (
+    MEAN_STRESS_METHODS,
+    check_correction,
+    check_mean_stress_range,
+    correction_parameter,
+)
 from models.fatigue.rainflow import (
     CHANNEL_BLOCK,
     CountBuffers,
@@ -46,8 +52,6 @@ from models.fatigue.stress import (
 
 #: S-N bases of :class:`FatigueModel`: per-hot-spot design curve, or the material's specimen curve
 SN_BASES = ("design", "specimen")
-#: cycles whose damage is computed together (temporaries of 256 KB)
-DAMAGE_CHUNK = 32768
 #: binary form of a streaming state (:func:`pack_streaming_state`): magic and layout version
 STREAMING_STATE_MAGIC, STREAMING_STATE_LAYOUT = b"GLSS", 1
 #: header: magic, layout, channels, residue values, hot spots, planes (little-endian)
@@ -126,6 +130,7 @@ class FatigueModel:
         missing = set(self.hot_spots.materials) - set(self.materials)
         if missing:
             raise ValueError(f"no material data for {sorted(missing)}")
+        check_correction(self.mean_stress_method, self.compressive_mean)
         angles = plane_angles(self.plane_step_deg)
         weights = plane_unit_stress(self.hot_spots.unit_stress, angles)
         object.__setattr__(self, "_plane_weights", weights.reshape(-1, weights.shape[-1]))
@@ -224,26 +229,19 @@ class FatigueModel:
             order = np.argsort(channel, kind="stable")
             cycles = Cycles(*(getattr(cycles, f).take(order) for f in Cycles.__dataclass_fields__))
             channel = cycles.channel
-        # a run of hot spots has consecutive channels: its cycles are one slice, taken in chunks so the
-        # temporaries stay small (reused heap memory, not fresh pages to fault in)
+        # a run of hot spots on one curve has consecutive channels: its cycles are one slice, one compiled pass
         bounds = np.searchsorted(channel, np.arange(n_hot_spots + 1) * n_planes).tolist()
         damage = np.zeros(n_hot_spots * n_planes)
+        method, neglect = MEAN_STRESS_METHODS.index(self.mean_stress_method), self.compressive_mean == "neglect"
         for first, stop, material, sn_curve in self._curve_runs:
-            channels = slice(first * n_planes, stop * n_planes)
-            for start in range(bounds[first], bounds[stop], DAMAGE_CHUNK):
-                mine = slice(start, min(start + DAMAGE_CHUNK, bounds[stop]))
-                amplitude = equivalent_amplitude(
-                    0.5 * cycles.stress_range[mine],
-                    cycles.mean_stress[mine],
-                    material,
-                    self.mean_stress_method,
-                    self.compressive_mean,
-                )
-                damage[channels] += np.bincount(
-                    channel[mine] - channels.start,
-                    weights=sn_curve.damage(amplitude, cycles.count[mine]),
-                    minlength=channels.stop - channels.start,
-                )
+            lowest, highest = accumulate_cycle_damage(
+                cycles.stress_range, cycles.mean_stress, cycles.count, channel, bounds[first], bounds[stop],
+                first * n_planes, method, correction_parameter(material, self.mean_stress_method), neglect,
+                sn_curve.knee_amplitude, sn_curve.knee_cycles, sn_curve.slope, sn_curve.slope_below,
+                negligible_ratio(sn_curve.knee_cycles, sn_curve.slope_below),
+                damage[first * n_planes : stop * n_planes],
+            )  # fmt: skip
+            check_mean_stress_range(lowest, highest, material, self.mean_stress_method, self.compressive_mean)
         return damage.reshape(self.shape)
 
     def flight(

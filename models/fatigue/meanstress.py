@@ -82,6 +82,27 @@ def walker(stress_amplitude: np.ndarray, mean_stress: np.ndarray, gamma: float) 
     return maximum_stress ** (1.0 - gamma) * np.power(stress_amplitude, gamma)
 
 
+def check_correction(method: str, compressive_mean: str) -> None:
+    """``ValueError`` unless ``method`` is one of :data:`MEAN_STRESS_METHODS` and ``compressive_mean`` one of
+    :data:`COMPRESSIVE_MEAN_POLICIES`."""
+    if compressive_mean not in COMPRESSIVE_MEAN_POLICIES:
+        raise ValueError(f"compressive_mean must be one of {COMPRESSIVE_MEAN_POLICIES}")
+    if method not in MEAN_STRESS_METHODS:
+        raise ValueError(f"unknown mean-stress method {method!r}; one of {MEAN_STRESS_METHODS}")
+
+
+def correction_parameter(material: Material, method: str) -> float:
+    """The material constant ``method``'s formula takes: the ultimate strength (Goodman, Gerber), the yield
+    strength (Soderberg), σ'f (Morrow), all Pa, or γ (Walker); 0 for the methods without one."""
+    return {
+        "goodman": material.ultimate_strength,
+        "gerber": material.ultimate_strength,
+        "soderberg": material.yield_strength,
+        "morrow": material.fatigue_strength_coefficient,
+        "walker": material.walker_gamma,
+    }.get(method, 0.0)
+
+
 def equivalent_amplitude(
     stress_amplitude: np.ndarray,
     mean_stress: np.ndarray,
@@ -95,8 +116,8 @@ def equivalent_amplitude(
     :data:`COMPRESSIVE_MEAN_POLICIES`. Raises :class:`MeanStressError` for a mean at or above
     the ultimate strength.
     """
-    if compressive_mean not in COMPRESSIVE_MEAN_POLICIES:
-        raise ValueError(f"compressive_mean must be one of {COMPRESSIVE_MEAN_POLICIES}")
+    check_correction(method, compressive_mean)
+    parameter = correction_parameter(material, method)
     sa = np.asarray(stress_amplitude, dtype=np.float64)
     sm = np.asarray(mean_stress, dtype=np.float64)
     _check_below(sm, material.ultimate_strength, "ultimate strength")
@@ -104,16 +125,17 @@ def equivalent_amplitude(
         sm = np.maximum(sm, 0.0)
     if method == "none":
         return sa.copy()
-    if method == "goodman":
-        return goodman(sa, sm, material.ultimate_strength)
-    if method == "gerber":
-        return gerber(sa, sm, material.ultimate_strength)
-    if method == "soderberg":
-        return soderberg(sa, sm, material.yield_strength)
-    if method == "morrow":
-        return morrow(sa, sm, material.fatigue_strength_coefficient)
     if method == "swt":
         return smith_watson_topper(sa, sm)
-    if method == "walker":
-        return walker(sa, sm, material.walker_gamma)
-    raise ValueError(f"unknown mean-stress method {method!r}; one of {MEAN_STRESS_METHODS}")
+    formula = {"goodman": goodman, "gerber": gerber, "soderberg": soderberg, "morrow": morrow, "walker": walker}
+    return formula[method](sa, sm, parameter)
+
+
+def check_mean_stress_range(
+    lowest: float, highest: float, material: Material, method: str = "goodman", compressive_mean: str = "neglect"
+) -> None:
+    """Raise what :func:`equivalent_amplitude` raises for cycles whose mean stresses span [``lowest``,
+    ``highest``] Pa (its checks depend on those two only): :class:`MeanStressError` for a static failure,
+    ``ValueError`` for an unknown method or policy. ``lowest > highest``: no cycles."""
+    means = np.array([lowest, highest] if lowest <= highest else [], dtype=np.float64)
+    equivalent_amplitude(np.zeros_like(means), means, material, method, compressive_mean)

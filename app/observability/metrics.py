@@ -71,15 +71,21 @@ class BacklogCollector:
         from app.tables import Flight, ProcessingJob
         from app.vocabulary import FlightStatus
 
-        jobs = GaugeMetricFamily("gearlife_processing_jobs", "Processing jobs by status.", labels=["status"])
+        jobs = GaugeMetricFamily(
+            "gearlife_processing_jobs",
+            "Processing jobs by kind (process_flight, recompute_fatigue, uncertainty_band) and status.",
+            labels=["kind", "status"],
+        )
         lag = GaugeMetricFamily(
             "gearlife_processing_lag_seconds", "Age of the oldest upload not yet processed (0 when none), s."
         )
         try:
             with get_sessionmaker()() as session:
-                by_status = dict(
-                    session.execute(select(ProcessingJob.status, func.count()).group_by(ProcessingJob.status)).all()
-                )
+                by_kind_status = session.execute(
+                    select(ProcessingJob.kind, ProcessingJob.status, func.count()).group_by(
+                        ProcessingJob.kind, ProcessingJob.status
+                    )
+                ).all()
                 oldest = session.scalar(
                     select(func.min(Flight.created_at)).where(
                         Flight.status.in_((FlightStatus.RECEIVED, FlightStatus.PROCESSING))
@@ -88,26 +94,32 @@ class BacklogCollector:
         except Exception:  # noqa: BLE001 - a scrape must answer even when the database is down
             log.warning("metrics: database not readable", exc_info=True)
             return
-        for status, count in sorted(by_status.items()):
-            jobs.add_metric([status], count)
+        for kind, status, count in sorted(by_kind_status):
+            jobs.add_metric([kind, status], count)
         if oldest is not None and oldest.tzinfo is None:
             oldest = oldest.replace(tzinfo=UTC)
         lag.add_metric([], (datetime.now(UTC) - oldest).total_seconds() if oldest else 0.0)
         yield jobs
         yield lag
-        queued = self._broker_queue_length()
+        queued = self._broker_queue_lengths()
         if queued is not None:
-            yield GaugeMetricFamily(
-                "gearlife_broker_queue_length", "Task messages waiting in the broker queue.", value=queued
+            length = GaugeMetricFamily(
+                "gearlife_broker_queue_length", "Task messages waiting in a broker queue.", labels=["queue"]
             )
+            for queue, count in queued.items():
+                length.add_metric([queue], count)
+            yield length
 
     @staticmethod
-    def _broker_queue_length() -> int | None:
+    def _broker_queue_lengths() -> dict[str, int] | None:
+        """Messages waiting per queue (flights, then the low-priority band queue); None if the broker is down."""
         from app.broker import broker_client
         from app.config import get_settings
+        from app.processing.task_names import BAND_QUEUE, PRIMARY_QUEUE
 
         try:
-            return int(broker_client(get_settings().broker_url).llen("gearlife"))
+            client = broker_client(get_settings().broker_url)
+            return {queue: int(client.llen(queue)) for queue in (PRIMARY_QUEUE, BAND_QUEUE)}
         except Exception:  # noqa: BLE001 - broker down: the figure is left out
             return None
 

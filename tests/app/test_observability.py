@@ -75,9 +75,11 @@ def check_backlog(client, tenant, tmp_path) -> None:
     aircraft_id = client.post("/v1/aircraft", json=body, headers=tenant.headers).json()["id"]
     assert upload(client, tenant, aircraft_id, qar_file(tmp_path, seconds=5)).status_code == 202  # no worker runs
     busy = scrape(client)
-    assert sample(busy, "gearlife_processing_jobs", status="queued") == 1
+    assert sample(busy, "gearlife_processing_jobs", kind="process_flight", status="queued") == 1
+    assert sample(busy, "gearlife_processing_jobs", kind="uncertainty_band", status="queued") == 0  # bands off
     assert sample(busy, "gearlife_processing_lag_seconds") > 0
-    assert sample(busy, "gearlife_broker_queue_length") >= 1  # the published task message waits
+    assert sample(busy, "gearlife_broker_queue_length", queue="gearlife") >= 1  # the published task message waits
+    assert sample(busy, "gearlife_broker_queue_length", queue="gearlife-bands") == 0
 
 
 def test_task_durations_and_outcomes_from_celery_signals():

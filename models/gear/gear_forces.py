@@ -130,7 +130,8 @@ class GearForces:
         names = list(gm.gears)
         self._placements = kernels.se3_array(data.oMi, model.njoints)
         self._velocities = kernels.spatial_array(data.v, model.njoints)
-        self._fext_array = kernels.spatial_array(self.fext, model.njoints)
+        #: (joints, 6) array aliasing :attr:`fext`
+        self.fext_array = kernels.spatial_array(self.fext, model.njoints)
         self._wheel_joint = np.array(self.wheel_joints, dtype=np.int64)
         self._wheel_gear = np.array([names.index(name) for name, _, _ in gm.wheels], dtype=np.int64)
         self._wheel_params = np.array(
@@ -181,6 +182,12 @@ class GearForces:
             if runway.is_even
             else np.array([runway.distance, runway.elevation_profile, runway._node_slope], dtype=float)
         )
+        #: everything :func:`models.gear.kernels.gear_forces` takes but the state, placements and velocities
+        self.arrays = kernels.GearArrays(
+            self._wheel_joint, self._wheel_params, self._runway, self.force_lag, self._lag_input, self._wheel_out,
+            self._gear_index, self._gear_params, self._spring, self._compression, self._recoil, self._flex_table,
+            self._wheel_gear, self.strut_out,
+        )  # fmt: skip
 
     def _read_wheel_kinematics(self) -> None:
         for i in range(len(self.wheel_joints)):
@@ -275,6 +282,13 @@ class GearForces:
         it gets the steady (unlagged) Fiala forces."""
         self._pending_step = time_step
 
+    def take_relaxation_step(self) -> float:
+        """The ``step`` of the evaluation about to run, as :func:`models.gear.kernels.tyre_contact` takes it (s; 0:
+        the relaxation states held, < 0: steady tyres), and the pending :meth:`advance` marked done."""
+        step = self._pending_step
+        self._pending_step = min(step, 0.0)
+        return step
+
     def reset_tyre_relaxation(self) -> None:
         """Tyre relaxation states as built (steady tyres until the next :meth:`advance`), so a new simulation
         with this object does not start with the last one's lagged tyre forces."""
@@ -297,6 +311,12 @@ class GearForces:
         self.implicit_half_step = 0.5 * time_step
         if time_step <= 0.0:
             self._armature[:] = 0.0
+
+    @property
+    def implicit(self) -> tuple[float, np.ndarray, np.ndarray]:
+        """The linearly implicit strut damping as :func:`models.gear.kernels.gear_forces` takes it: (``h/2`` s, the
+        model's armature (nv,), :attr:`previous_acceleration` (nv,)), the arrays aliased."""
+        return self.implicit_half_step, self._armature, self.previous_acceleration
 
     def _apply_contact_wrenches(self) -> None:
         """Contact force and moment as a wrench about each wheel joint origin, in its local frame."""
@@ -348,14 +368,9 @@ class GearForces:
         pin.forwardKinematics(gm.model, gm.data, q, v)
         if self.backend == "numba":
             kernels.gear_forces(
-                q, v, self.tau, self._placements, self._velocities, self._fext_array, self._wheel_joint,
-                self._wheel_params, self._runway, self.force_lag, self._lag_input, self._pending_step,
-                self._wheel_out, self._gear_index, self._gear_params, self._spring, self._compression, self._recoil,
-                self._flex_table, self._wheel_gear, self.strut_out,
-                (self.implicit_half_step, self._armature, self.previous_acceleration),
+                q, v, self.tau, self._placements, self._velocities, self.fext_array, self.take_relaxation_step(),
+                self.arrays, self.implicit,
             )  # fmt: skip
-            if self._pending_step > 0.0:
-                self._pending_step = 0.0
             return self.tau, self.fext
         self._read_wheel_kinematics()
         self._tyre_contact()

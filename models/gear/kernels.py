@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import ctypes
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -66,6 +66,32 @@ STRUT_COLUMNS = (
 WHEEL_OUT_ROWS = 13
 
 SLIP_SPEED_FLOOR = 5.0  # m/s, see models.gear.gear_forces
+
+
+class GearArrays(NamedTuple):
+    """Parameters, tables and states of :func:`gear_forces` (built by ``GearForces``): ``wheel_joint`` (wheels,),
+    ``wheel_params`` (wheels, ``TYRE_COLUMNS``), ``runway`` (3, m), tyre relaxation ``force_lag`` and ``lag_input``
+    (3, wheels), ``wheel_out`` (``WHEEL_OUT_ROWS``, wheels), ``gear_index`` (gears, ``GEAR_INDEX_COLUMNS``),
+    ``gear_params`` (gears, ``STRUT_COLUMNS``), strut tables ``spring``, ``compression``, ``recoil`` (gears, n),
+    ``flex_table`` (gears, n, 5, 10), ``wheel_gear`` (wheels,), ``strut_out`` (gears, 2); see :func:`tyre_contact`
+    and :func:`gear_generalized_forces`."""
+
+    wheel_joint: Indices
+    wheel_params: Floats
+    runway: Floats
+    force_lag: Floats
+    lag_input: Floats
+    wheel_out: Floats
+    gear_index: Indices
+    gear_params: Floats
+    spring: Floats
+    compression: Floats
+    recoil: Floats
+    flex_table: Floats
+    wheel_gear: Indices
+    strut_out: Floats
+
+
 SPIN_SCALE = 1.0  # rad/s, tanh regularisation of the rolling-resistance moment
 
 
@@ -367,16 +393,19 @@ def gear_generalized_forces(
 
 @kernel()
 def gear_forces(
-    q: Floats, v: Floats, tau: Floats, placements: Floats, velocities: Floats, fext: Floats, wheel_joint: Indices,
-    wheel_params: Floats, runway: Floats, force_lag: Floats, lag_input: Floats, step: float, wheel_out: Floats,
-    gear_index: Indices, gear_params: Floats, spring: Floats, compression: Floats, recoil: Floats, flex_table: Floats,
-    wheel_gear: Indices, strut_out: Floats, implicit: tuple[float, Floats, Floats],
+    q: Floats, v: Floats, tau: Floats, placements: Floats, velocities: Floats, fext: Floats, step: float,
+    gear: GearArrays, implicit: tuple[float, Floats, Floats],
 ) -> None:  # fmt: skip
-    """One compiled gear-force evaluation: :func:`tyre_contact`, then ``tau`` zeroed and
-    :func:`gear_generalized_forces` (one dispatch from Python instead of two)."""
-    tyre_contact(placements, velocities, fext, wheel_joint, wheel_params, runway, force_lag, lag_input, step, wheel_out)
+    """One compiled gear-force evaluation at the joint ``placements`` (joints, 12) and spatial ``velocities``
+    (joints, 6) of (q, v): :func:`tyre_contact` (wrenches into ``fext``, relaxation over ``step`` s), then ``tau``
+    zeroed and :func:`gear_generalized_forces` (one dispatch from Python instead of two)."""
+    g = gear
+    tyre_contact(
+        placements, velocities, fext, g.wheel_joint, g.wheel_params, g.runway, g.force_lag, g.lag_input, step,
+        g.wheel_out,
+    )  # fmt: skip
     tau[:] = 0.0
     gear_generalized_forces(
-        q, v, tau, placements, gear_index, gear_params, spring, compression, recoil, flex_table, wheel_gear, wheel_out,
-        strut_out, implicit,
+        q, v, tau, placements, g.gear_index, g.gear_params, g.spring, g.compression, g.recoil, g.flex_table,
+        g.wheel_gear, g.wheel_out, g.strut_out, implicit,
     )  # fmt: skip

@@ -1,13 +1,17 @@
-"""Compiled (numba) pieces of the observer's step: the gear-block solve and the tyres' cornering stiffness."""
+"""Compiled (numba) observer: the prescribed phase's step loop (:func:`prescribed_run`) on the compiled tree
+(:mod:`models.gear.tree`) and gear forces (:func:`models.gear.kernels.gear_forces`), the gear-block solve and the
+tyres' cornering stiffness."""
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
 from models.compiled import kernel
-from models.gear.kernels import TYRE_COLUMNS, fiala
+from models.gear.kernels import TYRE_COLUMNS, Floats, GearArrays, Indices, fiala, gear_forces
+from models.gear.tree import KinematicTree, crba, forward_kinematics, rnea
 from models.gear.tyre import TyreArrays
 
 
@@ -60,3 +64,141 @@ def cornering_stiffness(
             total += fiala(tyres[i], normal_force[i], kappa[i], alpha[i])[1]
             total -= fiala(tyres[i], normal_force[i], kappa[i], alpha[i] + step)[1]
     return total / step
+
+
+class TreeState(NamedTuple):
+    """Work arrays of the compiled step loops (:func:`prescribed_run`) for a model of ``joints`` joints and ``nv``
+    velocity coordinates: ``liMi``, ``oMi`` (joints, 12), spatial ``velocity`` and ``acceleration`` (joints, 6), joint
+    wrenches ``f`` (joints, 6), ``bias`` (nv,) generalized forces, ``mass`` (nv, nv) joint-space inertia, ``composite``
+    (joints, 6, 6) inertias, ``cholesky`` (nv - 6, nv - 6) factors, ``mass_q`` (shape coordinates,) where ``mass``
+    was computed; see :mod:`models.gear.tree`."""
+
+    limi: Floats
+    omi: Floats
+    velocity: Floats
+    acceleration: Floats
+    f: Floats
+    bias: Floats
+    mass: Floats
+    composite: Floats
+    cholesky: Floats
+    mass_q: Floats
+
+    @classmethod
+    def empty(cls, joints: int, nv: int, shape_coordinates: int) -> TreeState:
+        return cls(
+            np.zeros((joints, 12)), np.zeros((joints, 12)), np.zeros((joints, 6)), np.zeros((joints, 6)),
+            np.zeros((joints, 6)), np.zeros(nv), np.zeros((nv, nv)), np.zeros((joints, 6, 6)),
+            np.zeros((nv - 6, nv - 6)), np.zeros(shape_coordinates),
+        )  # fmt: skip
+
+
+class Recording(NamedTuple):
+    """Output arrays of :func:`prescribed_run`, one row per output sample (see ``simulation._Recorder``)."""
+
+    time: Floats
+    wrench: Floats
+    frames: Floats
+    side_force: Floats
+    cornering: Floats
+    recorded_side_force: Floats
+
+
+@kernel()
+def gear_acceleration(
+    tree: KinematicTree, state: TreeState, gear: GearArrays, forces: tuple[Floats, Floats, Floats, Floats],
+    q: Floats, v: Floats, a: Floats, step: float, half_step: float, shape: tuple[Indices, float, Indices],
+    reuse: bool,
+) -> None:  # fmt: skip
+    """Gear accelerations into ``a[6:]`` at (q, v) for the free-flyer acceleration ``a[:6]`` (prescribed):
+    ``M_gg a_g = tau_g - rnea(q, v, [a_b, 0], f_ext)_g``, the gear forces evaluated here
+    (:func:`models.gear.kernels.gear_forces`: tyre relaxation over ``step`` s, strut damping linearly implicit
+    with ``half_step`` = h/2 s, 0: explicit) into ``forces`` = (tau (nv,), fext (joints, 6), armature (nv,),
+    previous acceleration (nv,)) of the ``GearForces``. ``M_gg`` from ``crba``, with ``reuse`` the one in
+    ``state`` while no coordinate of ``shape`` = (shape coordinates, tolerance m or rad, gear blocks (k, 2)) moved
+    beyond the tolerance since it was computed (``M_gg`` does not depend on the base's pose nor, axisymmetric, on
+    the wheel angles). Kinematics and joint wrenches of the evaluation stay in ``state``."""
+    tau, fext, armature, previous = forces
+    shape_q, tolerance, blocks = shape
+    s = state
+    forward_kinematics(tree, q, v, s.limi, s.omi, s.velocity)
+    gear_forces(q, v, tau, s.omi, s.velocity, fext, step, gear, (half_step, armature, previous))
+    a[6:] = 0.0
+    rnea(tree, s.limi, s.velocity, v, a, fext, armature, s.acceleration, s.f, s.bias)
+    moved = not reuse
+    for k in range(shape_q.size):
+        moved = moved or abs(q[shape_q[k]] - s.mass_q[k]) > tolerance
+    if moved:
+        crba(tree, s.limi, armature, s.composite, s.mass)
+        for k in range(shape_q.size):
+            s.mass_q[k] = q[shape_q[k]]
+    cholesky_solve_blocks(s.mass, blocks, tau[6:] - s.bias[6:], a, s.cholesky)
+
+
+@kernel()
+def prescribed_step(
+    q: Floats, v: Floats, a: Floats, half: Floats, h: float, base_q: Floats, base_v: Floats, base_a: Floats, i: int
+) -> None:
+    """Step ``i`` of the prescribed phase: the velocity-Verlet predictor of the gear coordinates from step
+    ``i - 1`` as ``models.gear.dynamics.integrate`` (``half = v_g + h/2 a_g``, ``q_g += h half``, ``v_g`` the
+    predicted ``half + h/2 a_g`` for the velocity-dependent forces; none at ``i`` = 0; the caller corrects
+    ``v_g = half + h/2 a_g+``), then the prescribed free-flyer state of step ``i``."""
+    if i > 0:
+        for k in range(6, v.size):
+            half[k] = v[k] + 0.5 * h * a[k]
+            q[k + 1] += h * half[k]
+            v[k] = half[k] + 0.5 * h * a[k]
+    q[:7] = base_q[i]
+    v[:6] = base_v[i]
+    a[:6] = base_a[i]
+
+
+@kernel()
+def prescribed_run(
+    tree: KinematicTree, state: TreeState, gear: GearArrays, forces: tuple[Floats, Floats, Floats, Floats],
+    q: Floats, v: Floats, base: tuple[Floats, Floats, Floats, Floats], h: float, start: float, stride: int,
+    lateral: bool, shape: tuple[Indices, float, Indices], outputs: tuple[Indices, Indices, Floats, float],
+    record: Recording,
+) -> int:  # fmt: skip
+    """The prescribed phase's step loop in one compiled call (``ObserverModel.prescribed_phase``), (q, v) advanced
+    in place; returns the number of samples recorded.
+
+    Per step ``i``: :func:`prescribed_step` (``base`` = free-flyer q (n, 7), v (n, 6), a (n, 6) per step and the
+    recorded side force (n,)), the previous acceleration of ``forces`` set to the last step's, the tyre relaxation
+    advanced by ``h`` s and the gear accelerations at the predicted velocity (:func:`gear_acceleration`, the strut
+    damping linearly implicit, ``M_gg`` computed at step 0 and then reused within ``shape``'s tolerance), and the
+    gear velocity corrected ``v_g = half + h/2 a_g``. Every ``stride`` steps, at simulation time ``start + i h``:
+    the joint wrenches from ``rnea`` at the full acceleration and the frames ``oMi`` of ``outputs`` = (axle joints,
+    frame joints, tyre table, cornering perturbation rad) into ``record``; ``lateral`` (a trial run of the
+    lateral-velocity estimate): the wrenches NaN, the tyres' side force (world y, N), their summed cornering
+    stiffness (:func:`cornering_stiffness`, N/rad) and the recorded side force instead."""
+    tau, fext, armature, previous = forces
+    base_q, base_v, base_a, side = base
+    axle_joints, frame_joints, tyre_table, perturbation = outputs
+    s, out = state, gear.wheel_out
+    nv = v.size
+    a, half = np.zeros(nv), np.zeros(nv)
+    count = 0
+    for i in range(base_q.shape[0]):
+        prescribed_step(q, v, a, half, h, base_q, base_v, base_a, i)
+        previous[6:] = a[6:]
+        gear_acceleration(tree, state, gear, forces, q, v, a, h, 0.5 * h, shape, i > 0)
+        if i > 0:
+            for k in range(6, nv):
+                v[k] = half[k] + 0.5 * h * a[k]
+        if i % stride == 0:
+            if lateral:
+                record.wrench[count] = np.nan
+                record.side_force[count] = out[4].sum()
+                record.cornering[count] = cornering_stiffness(tyre_table, out[9], out[11], out[12], perturbation)
+                record.recorded_side_force[count] = side[i]
+            else:
+                forward_kinematics(tree, q, v, s.limi, s.omi, s.velocity)  # at the corrected gear velocity
+                rnea(tree, s.limi, s.velocity, v, a, fext, armature, s.acceleration, s.f, s.bias)
+                for k in range(axle_joints.size):
+                    record.wrench[count, k] = s.f[axle_joints[k]]
+            for k in range(frame_joints.size):
+                record.frames[count, k] = s.omi[frame_joints[k]]
+            record.time[count] = start + i * h
+            count += 1
+    return count

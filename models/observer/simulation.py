@@ -15,10 +15,13 @@
    against the converged base model):
    ``M_gg a_g = tau_g - (M_gb a_b + h_g - J_g^T f_ext)``, the bracket from ``rnea`` with the gear
    accelerations zero, ``M_gg`` from ``crba`` (reused while the gear coordinates, wheel angles aside, move
-   less than :data:`MASS_MATRIX_TOLERANCE`).
+   less than :data:`MASS_MATRIX_TOLERANCE`). The whole step loop of a run is one compiled call
+   (:func:`models.observer.kernels.prescribed_run`: ``rnea``, ``crba`` and the kinematics of
+   :mod:`models.gear.tree`, tested against Pinocchio's; same results as the Python loop of observer-1.5 to
+   ~1e-13 of the peaks).
 
-Axle loads are ``-data.f[axle joint]`` after ``rnea`` at the full acceleration, as in the base model,
-recorded at the output rate only.
+Axle loads are ``-f[axle joint]`` (the joint wrench ``data.f`` of ``rnea``) at the full acceleration, as in
+the base model, recorded at the output rate only.
 """
 
 from __future__ import annotations
@@ -30,12 +33,12 @@ from functools import lru_cache
 import numpy as np
 import pinocchio as pin
 
-from models.compiled import kernel
 from models.gear import GearDynamics, GearForces, Runway, build_aircraft_model
 from models.gear.kernels import se3_array, spatial_array
 from models.gear.kinematics import rotation_from_quaternion
 from models.gear.result import MAIN_GEAR_POSITIONS
 from models.gear.simulation import extended_stroke
+from models.gear.tree import kinematic_tree
 from models.observer import kernels
 from models.observer.definition import AircraftDefinition
 from models.observer.kinematics import CgVelocity, RecordedMotion
@@ -109,6 +112,13 @@ class _Recorder:
         self.time[i] = t
         self.count += 1
 
+    @property
+    def recording(self) -> kernels.Recording:
+        """The arrays, as :func:`kernels.prescribed_run` fills them."""
+        return kernels.Recording(
+            self.time, self.wrench, self.frames, self.side_force, self.cornering, self.recorded_side_force
+        )
+
     def history(self) -> LoadHistory:
         n = self.count
         transposed = self.frames[:n, :, :9].reshape(n, -1, 3, 3)  # column-major storage: R^T per frame
@@ -176,14 +186,14 @@ class ObserverModel:
         self.main_wheel_joints = [j for n, _, j in self.gear_model.wheels if n in MAIN_GEAR_POSITIONS]
         self.extended = {name: extended_stroke(self.gear_forces, name) for name in gears}
         self.tyre_table = kernels.tyre_table(self.gear_forces.tyres)
-        self._cholesky = np.zeros((self.model.nv - 6, self.model.nv - 6))
         wheel_q = {
             self.model.joints[j].idx_q + k for _, _, j in self.gear_model.wheels for k in range(self.model.joints[j].nq)
         }
         self.shape_q = np.array([k for k in range(7, self.model.nq) if k not in wheel_q])
-        self._mass: np.ndarray | None = None
-        self._mass_q = np.zeros(self.shape_q.size)
         self.gear_blocks = gear_blocks(self.model, self.base_joint)
+        self.tree = kinematic_tree(self.model)
+        #: the compiled loops' kinematics, joint wrenches and gear mass matrix (:class:`kernels.TreeState`)
+        self.tree_state = kernels.TreeState.empty(self.model.njoints, self.model.nv, self.shape_q.size)
         self.imu_offset = aircraft.imu_position - aircraft.gear.cg_from_datum(cg_mac)
         self.main_radius = aircraft.gear.main_gears[MAIN_GEAR_POSITIONS[0]].tyre.unloaded_radius
 
@@ -302,31 +312,21 @@ class ObserverModel:
         kinematics) the CG velocity follows it, plus the lateral velocity the state (q, v) has beyond it;
         ``lateral``: a trial run of the lateral-velocity estimate, recording its side-force terms instead of the
         axle loads (NaN)."""
-        model, data, fext = self.model, self.data, self.gear_forces.fext
         h, stride = self.options.time_step, self.output_stride
         n = max(int(duration / h), 1)
         base_q, base_v, base_a, side = self.base_trajectory(
             q, v, start + record_offset + np.arange(n) * h, motion, heading_reference, velocity
         )
-        q, v, a, half = q.copy(), v.copy(), np.zeros(model.nv), np.zeros(model.nv)
         recorder = _Recorder(self, n // stride + 1, lateral)
         forces = self.gear_forces
-        forces.implicit_strut_damping(h)
-        self._mass = None
         try:
-            for i in range(n):
-                _prescribed_step(q, v, a, half, h, base_q, base_v, base_a, i)
-                forces.advance(h)  # tyre relaxation state to this step (models.gear v1.2)
-                forces.previous_acceleration[6:] = a[6:]
-                self.gear_acceleration(q, v, a)  # at the predicted gear velocity
-                if i > 0:
-                    v[6:] = half[6:] + 0.5 * h * a[6:]
-                if i % stride == 0:
-                    if not lateral:
-                        pin.rnea(model, data, q, v, a, fext)
-                    recorder(start + i * h, side[i])
+            recorder.count = kernels.prescribed_run(
+                self.tree, self.tree_state, forces.arrays, self._forces(), q.copy(), v.copy(),
+                (base_q, base_v, base_a, side), h, start, stride, lateral, self._shape(),
+                (self.axle_joints, self.frame_joints, self.tyre_table, CORNERING_PERTURBATION), recorder.recording,
+            )  # fmt: skip
         finally:
-            forces.implicit_strut_damping(0.0)
+            forces.implicit_strut_damping(0.0)  # the run's implicit strut damping set the armature
         history = recorder.history()
         finite = np.isfinite(history.side_force) if lateral else np.isfinite(history.axle_load).all(axis=(0, 2))
         if not finite.all():
@@ -334,24 +334,25 @@ class ObserverModel:
             raise ObserverError(f"gear simulation diverged at {first:.2f} s (recorded motion not physical there)")
         return history
 
-    def gear_acceleration(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> None:
-        """Gear accelerations into ``a[6:]`` at (q, v) for the free-flyer acceleration ``a[:6]`` (prescribed):
-        ``M_gg a_g = tau_g - rnea(q, v, [a_b, 0], f_ext)_g`` (gear forces evaluated here)."""
-        model, data = self.model, self.data
-        tau, fext = self.gear_forces.evaluate(q, v)
-        a[6:] = 0.0
-        bias = pin.rnea(model, data, q, v, a, fext)
-        _solve_gear_accelerations(self.gear_mass_matrix(q), self.gear_blocks, tau, bias, a, self._cholesky)
+    def gear_acceleration(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, reuse_mass: bool = False) -> None:
+        """Gear accelerations into ``a[6:]`` at (q, v) for the free-flyer acceleration ``a[:6]`` (prescribed), the gear
+        forces evaluated here as :meth:`GearForces.evaluate` would (:func:`kernels.gear_acceleration`; the gear mass
+        matrix in :attr:`tree_state`, with ``reuse_mass`` the last one while the gear shape holds)."""
+        forces = self.gear_forces
+        step = forces.take_relaxation_step()
+        kernels.gear_acceleration(
+            self.tree, self.tree_state, forces.arrays, self._forces(), q, v, a, step, forces.implicit_half_step,
+            self._shape(), reuse_mass,
+        )  # fmt: skip
 
-    def gear_mass_matrix(self, q: np.ndarray) -> np.ndarray:
-        """Joint-space inertia matrix at ``q`` (``crba``; its gear block is what the solve reads), reused while
-        no gear coordinate but the wheel angles (axisymmetric wheels) moved more than
-        :data:`MASS_MATRIX_TOLERANCE` since it was computed: ``M_gg`` does not depend on the base's pose (speed)."""
-        shape = q[self.shape_q]
-        if self._mass is None or np.abs(shape - self._mass_q).max() > MASS_MATRIX_TOLERANCE:
-            self._mass = pin.crba(self.model, self.data, q).copy()
-            self._mass_q = shape
-        return self._mass
+    def _forces(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(tau, fext, armature, previous acceleration) of the gear forces, as the compiled loops take them."""
+        f = self.gear_forces
+        return f.tau, f.fext_array, f.implicit[1], f.previous_acceleration
+
+    def _shape(self) -> tuple[np.ndarray, float, np.ndarray]:
+        """(shape coordinates, :data:`MASS_MATRIX_TOLERANCE`, gear blocks): when the compiled loops recompute M_gg."""
+        return self.shape_q, MASS_MATRIX_TOLERANCE, self.gear_blocks
 
     def base_trajectory(
         self,
@@ -388,38 +389,3 @@ class ObserverModel:
         base_v = np.concatenate([velocity_body, omega], axis=1)
         base_a = np.concatenate([accel_body - np.cross(omega, velocity_body), alpha], axis=1)
         return base_q, base_v, base_a, self.mass * accel_world[:, 1]
-
-
-@kernel()
-def _solve_gear_accelerations(
-    mass: np.ndarray, blocks: np.ndarray, tau: np.ndarray, bias: np.ndarray, a: np.ndarray, work: np.ndarray
-) -> None:
-    """``a[6:]`` from ``M_gg a_g = tau_g - bias_g`` (:func:`models.observer.kernels.cholesky_solve_blocks`); one
-    compiled call for the subtraction and the solve (speed)."""
-    kernels.cholesky_solve_blocks(mass, blocks, tau[6:] - bias[6:], a, work)
-
-
-@kernel()
-def _prescribed_step(
-    q: np.ndarray,
-    v: np.ndarray,
-    a: np.ndarray,
-    half: np.ndarray,
-    h: float,
-    base_q: np.ndarray,
-    base_v: np.ndarray,
-    base_a: np.ndarray,
-    i: int,
-) -> None:
-    """Step ``i`` of the prescribed phase: the velocity-Verlet predictor of the gear coordinates from step
-    ``i - 1`` as ``models.gear.dynamics.integrate`` (``half = v_g + h/2 a_g``, ``q_g += h half``, ``v_g`` the
-    predicted ``half + h/2 a_g`` for the velocity-dependent forces; none at ``i`` = 0; the caller corrects
-    ``v_g = half + h/2 a_g+``), then the prescribed free-flyer state of step ``i`` (one compiled call)."""
-    if i > 0:
-        for k in range(6, v.size):
-            half[k] = v[k] + 0.5 * h * a[k]
-            q[k + 1] += h * half[k]
-            v[k] = half[k] + 0.5 * h * a[k]
-    q[:7] = base_q[i]
-    v[:6] = base_v[i]
-    a[:6] = base_a[i]

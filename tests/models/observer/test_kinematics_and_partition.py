@@ -160,25 +160,36 @@ def test_free_phase_is_the_base_models_velocity_verlet(observer_model):
 
 def test_gear_mass_matrix_is_reused_only_while_the_gear_shape_holds(observer_model):
     """``crba`` is skipped while no gear coordinate but a wheel angle moved more than the tolerance: the wheels
-    are axisymmetric (their angle leaves M exactly), a sub-millimetre stroke leaves it within 1e-3."""
+    are axisymmetric (their angle leaves M exactly), a sub-millimetre stroke leaves it within 1e-3. The compiled
+    crba is Pinocchio's."""
     m = observer_model
-    q, _ = m.initial_state(Rotation.from_euler("xyz", [0.02, -0.1, 0.3]).as_quat(), np.zeros(3), np.zeros(3))
+    q, v = m.initial_state(Rotation.from_euler("xyz", [0.02, -0.1, 0.3]).as_quat(), np.zeros(3), np.zeros(3))
     q[7:] += RNG.uniform(-0.05, 0.05, m.model.nq - 7)
     wheels = np.setdiff1d(np.arange(7, m.model.nq), m.shape_q)
     assert wheels.size == 6  # two per gear
-    m._mass = None
-    first = m.gear_mass_matrix(q).copy()
+    a = np.zeros(m.model.nv)
+
+    def gear_mass(q_: np.ndarray, reuse: bool) -> np.ndarray:
+        m.gear_acceleration(q_, v, a, reuse_mass=reuse)
+        return np.triu(m.tree_state.mass).copy()
+
+    def pinocchio_mass(q_: np.ndarray) -> np.ndarray:
+        return np.triu(pin.crba(m.model, m.data, q_))
+
+    first = gear_mass(q, False)
+    scale = np.abs(first).max()
+    np.testing.assert_allclose(first, pinocchio_mass(q), rtol=0, atol=1e-12 * scale)
     spun = q.copy()
     spun[wheels] += 1.0
-    np.testing.assert_allclose(np.triu(pin.crba(m.model, m.data, spun)), np.triu(first), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(pinocchio_mass(spun), first, rtol=0, atol=1e-12 * scale)
     spun[m.main_strut_q] += 0.5 * simulation.MASS_MATRIX_TOLERANCE
-    assert m.gear_mass_matrix(spun) is m._mass
-    fresh = np.triu(pin.crba(m.model, m.data, spun))
-    np.testing.assert_allclose(np.triu(m.gear_mass_matrix(spun)), fresh, atol=1e-3 * np.abs(fresh).max())
+    np.testing.assert_array_equal(gear_mass(spun, True), first)  # reused
+    np.testing.assert_allclose(first, pinocchio_mass(spun), atol=1e-3 * scale)
     moved = q.copy()
     moved[m.main_strut_q] += 5.0 * simulation.MASS_MATRIX_TOLERANCE
-    np.testing.assert_array_equal(m.gear_mass_matrix(moved), pin.crba(m.model, m.data, moved))
-    assert np.abs(np.triu(m.gear_mass_matrix(moved)) - np.triu(first)).max() > 0
+    recomputed = gear_mass(moved, True)
+    np.testing.assert_allclose(recomputed, pinocchio_mass(moved), rtol=0, atol=1e-12 * scale)
+    assert np.abs(recomputed - first).max() > 0
 
 
 def test_heading_follows_the_rates_not_the_heading_noise():

@@ -331,3 +331,58 @@ def _force_transform(m: Floats, out: Floats) -> None:
         out[3, c] = m[10] * r2 - m[11] * r1
         out[4, c] = m[11] * r0 - m[9] * r2
         out[5, c] = m[9] * r1 - m[10] * r0
+
+
+#: Pinocchio's switch to the Taylor expansions of the exponential map: machine epsilon ^ (1/4)
+_TAYLOR_PRECISION = float(np.finfo(float).eps ** 0.25)
+_EPS = float(np.finfo(float).eps)
+
+
+@kernel()
+def integrate(tree: KinematicTree, q: Floats, dv: Floats, out: Floats) -> None:
+    """``out = q (+) dv`` (``out`` may be ``q``), as ``pinocchio.integrate``: the 1-DoF joints ``q + dv``; the free
+    flyer ``M exp6(dv)`` with Pinocchio's quaternion exponential (Taylor expansions below eps^(1/4)), the
+    quaternion product's sign kept in ``q``'s hemisphere and first-order normalised."""
+    for i in range(1, tree.parent.size):
+        iq, iv = tree.idx_q[i], tree.idx_v[i]
+        if tree.kind[i] != FREE_FLYER:
+            out[iq] = q[iq] + dv[iv]
+            continue
+        p0, p1, p2, qx, qy, qz, qw = q[iq], q[iq + 1], q[iq + 2], q[iq + 3], q[iq + 4], q[iq + 5], q[iq + 6]
+        v0, v1, v2, w0, w1, w2 = dv[iv], dv[iv + 1], dv[iv + 2], dv[iv + 3], dv[iv + 4], dv[iv + 5]
+        squared = w0 * w0 + w1 * w1 + w2 * w2
+        t2 = squared + _EPS * _EPS
+        t = np.sqrt(t2)
+        if t < _TAYLOR_PRECISION:
+            alpha_wxv, alpha_w2 = 0.5 - t2 / 24.0, 1.0 / 6.0 - t2 / 120.0
+        else:
+            alpha_wxv, alpha_w2 = (1.0 - np.cos(t)) * (1.0 / t2), (t - np.sin(t)) * (1.0 / t2) / t
+        c0, c1, c2 = w1 * v2 - w2 * v1, w2 * v0 - w0 * v2, w0 * v1 - w1 * v0  # w x v
+        d0, d1, d2 = w1 * c2 - w2 * c1, w2 * c0 - w0 * c2, w0 * c1 - w1 * c0  # w x (w x v)
+        l0, l1, l2 = (
+            v0 + alpha_wxv * c0 + alpha_w2 * d0,
+            v1 + alpha_wxv * c1 + alpha_w2 * d1,
+            v2 + alpha_wxv * c2 + alpha_w2 * d2,
+        )
+        angle = np.sqrt(squared + _EPS * _EPS)
+        if squared > _TAYLOR_PRECISION:
+            sine = np.sin(0.5 * angle)
+            ex, ey, ez, ew = sine * (w0 / angle), sine * (w1 / angle), sine * (w2 / angle), np.cos(0.5 * angle)
+        else:
+            quarter = squared / 4.0
+            scale = 0.5 * (1.0 - quarter / 6.0 + quarter * quarter / 120.0)
+            ex, ey, ez, ew = scale * w0, scale * w1, scale * w2, 1.0 - quarter / 2.0 + quarter * quarter / 24.0
+        # translation: the rotation of q applied to the exponential's (Eigen's quaternion times vector), plus q's
+        u0, u1, u2 = qy * l2 - qz * l1, qz * l0 - qx * l2, qx * l1 - qy * l0
+        u0, u1, u2 = u0 + u0, u1 + u1, u2 + u2
+        out[iq] = l0 + qw * u0 + (qy * u2 - qz * u1) + p0
+        out[iq + 1] = l1 + qw * u1 + (qz * u0 - qx * u2) + p1
+        out[iq + 2] = l2 + qw * u2 + (qx * u1 - qy * u0) + p2
+        rw = qw * ew - qx * ex - qy * ey - qz * ez
+        rx = qw * ex + qx * ew + qy * ez - qz * ey
+        ry = qw * ey + qy * ew + qz * ex - qx * ez
+        rz = qw * ez + qz * ew + qx * ey - qy * ex
+        if rx * qx + ry * qy + rz * qz + rw * qw < 0.0:
+            rx, ry, rz, rw = -rx, -ry, -rz, -rw
+        alpha = (3.0 - (rx * rx + ry * ry + rz * rz + rw * rw)) / 2.0
+        out[iq + 3], out[iq + 4], out[iq + 5], out[iq + 6] = rx * alpha, ry * alpha, rz * alpha, rw * alpha

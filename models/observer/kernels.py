@@ -11,7 +11,7 @@ import numpy as np
 
 from models.compiled import kernel
 from models.gear.kernels import TYRE_COLUMNS, Floats, GearArrays, Indices, fiala, gear_forces
-from models.gear.tree import KinematicTree, crba, forward_kinematics, rnea
+from models.gear.tree import KinematicTree, crba, forward_kinematics, integrate, rnea
 from models.gear.tyre import TyreArrays
 
 
@@ -24,12 +24,11 @@ def tyre_table(tyres: TyreArrays) -> np.ndarray:
 def cholesky_solve_blocks(
     mass: np.ndarray, blocks: np.ndarray, rhs: np.ndarray, out: np.ndarray, work: np.ndarray
 ) -> None:
-    """``out[s:s+n] = M[s:s+n, s:s+n]^-1 rhs[s-6:s-6+n]`` for each diagonal block ``(s, n)`` of ``blocks``
-    (the gears: independent subtrees of the base, so ``M_gg`` is block diagonal). ``M`` symmetric positive
+    """``out[s:s+n] = M[s:s+n, s:s+n]^-1 rhs[s:s+n]`` for each diagonal block ``(s, n)`` of ``blocks`` (the gears:
+    independent subtrees of the base, so ``M_gg`` is block diagonal; or the whole matrix). ``M`` symmetric positive
     definite, only its upper triangle read (what ``pinocchio.crba`` fills); Cholesky factors in ``work``."""
     for b in range(blocks.shape[0]):
         start, n = blocks[b, 0], blocks[b, 1]
-        r = start - 6
         for j in range(n):
             s = mass[start + j, start + j]
             for k in range(j):
@@ -42,7 +41,7 @@ def cholesky_solve_blocks(
                     s -= work[i, k] * work[j, k]
                 work[i, j] = s / d
         for i in range(n):  # L y = rhs
-            s = rhs[r + i]
+            s = rhs[start + i]
             for k in range(i):
                 s -= work[i, k] * out[start + k]
             out[start + i] = s / work[i, i]
@@ -70,7 +69,7 @@ class TreeState(NamedTuple):
     """Work arrays of the compiled step loops (:func:`prescribed_run`) for a model of ``joints`` joints and ``nv``
     velocity coordinates: ``liMi``, ``oMi`` (joints, 12), spatial ``velocity`` and ``acceleration`` (joints, 6), joint
     wrenches ``f`` (joints, 6), ``bias`` (nv,) generalized forces, ``mass`` (nv, nv) joint-space inertia, ``composite``
-    (joints, 6, 6) inertias, ``cholesky`` (nv - 6, nv - 6) factors, ``mass_q`` (shape coordinates,) where ``mass``
+    (joints, 6, 6) inertias, ``cholesky`` (nv, nv) factors, ``mass_q`` (shape coordinates,) where ``mass``
     was computed; see :mod:`models.gear.tree`."""
 
     limi: Floats
@@ -89,7 +88,7 @@ class TreeState(NamedTuple):
         return cls(
             np.zeros((joints, 12)), np.zeros((joints, 12)), np.zeros((joints, 6)), np.zeros((joints, 6)),
             np.zeros((joints, 6)), np.zeros(nv), np.zeros((nv, nv)), np.zeros((joints, 6, 6)),
-            np.zeros((nv - 6, nv - 6)), np.zeros(shape_coordinates),
+            np.zeros((nv, nv)), np.zeros(shape_coordinates),
         )  # fmt: skip
 
 
@@ -132,7 +131,7 @@ def gear_acceleration(
         crba(tree, s.limi, armature, s.composite, s.mass)
         for k in range(shape_q.size):
             s.mass_q[k] = q[shape_q[k]]
-    cholesky_solve_blocks(s.mass, blocks, tau[6:] - s.bias[6:], a, s.cholesky)
+    cholesky_solve_blocks(s.mass, blocks, tau - s.bias, a, s.cholesky)
 
 
 @kernel()
@@ -202,3 +201,88 @@ def prescribed_run(
             record.time[count] = start + i * h
             count += 1
     return count
+
+
+@kernel()
+def forward_dynamics(
+    tree: KinematicTree, state: TreeState, gear: GearArrays, forces: tuple[Floats, Floats, Floats, Floats],
+    q: Floats, v: Floats, wrench: Floats, step: float, half_step: float, whole: Indices, a: Floats,
+) -> None:  # fmt: skip
+    """Accelerations ``a`` (nv,) at (q, v) under the gear forces (:func:`models.gear.kernels.gear_forces`, relaxation
+    over ``step`` s, implicit strut damping ``half_step`` = h/2 s or 0) and the free-flyer ``wrench`` (6,) (body
+    axes, N and N m): ``M a = tau - rnea(q, v, 0, f_ext)``, ``M`` from ``crba`` with the armature and Cholesky
+    (``whole`` = [[0, nv]]), as ``pinocchio.aba``."""
+    tau, fext, armature, previous = forces
+    s = state
+    forward_kinematics(tree, q, v, s.limi, s.omi, s.velocity)
+    gear_forces(q, v, tau, s.omi, s.velocity, fext, step, gear, (half_step, armature, previous))
+    tau[:6] = wrench
+    a[:] = 0.0
+    rnea(tree, s.limi, s.velocity, v, a, fext, armature, s.acceleration, s.f, s.bias)
+    crba(tree, s.limi, armature, s.composite, s.mass)
+    cholesky_solve_blocks(s.mass, whole, tau - s.bias, a, s.cholesky)
+
+
+@kernel()
+def free_run(
+    tree: KinematicTree, state: TreeState, gear: GearArrays, forces: tuple[Floats, Floats, Floats, Floats],
+    q: Floats, v: Floats, wrench: Floats, h: float, stride: int, steps: tuple[int, int],
+    event: tuple[Indices, float, bool], outputs: tuple[Indices, Indices, Indices], record: Recording,
+    wheels: Floats,
+) -> tuple[int, int, int]:  # fmt: skip
+    """The free phase's step loop in one compiled call (``ObserverModel.free_phase``): velocity Verlet from (q, v)
+    under the gear forces and the free-flyer ``wrench``, the strut damping linearly implicit, the tyre relaxation
+    advanced by ``h`` s a step from steady tyres (the states in ``gear`` as reset by the caller), as
+    :func:`models.gear.dynamics.integrate`, for at most ``steps`` = (n, extra) steps: until the ``event`` =
+    (coordinates, threshold, on velocities) -- a coordinate of v (else q) above the threshold -- and ``extra`` steps
+    beyond. Per step ``i`` the time ``i h`` s and the velocities of ``outputs`` = (main wheels' velocity indices,
+    axle joints, frame joints) into ``wheels`` (steps, 1 + wheels); before the event, every ``stride`` steps, the
+    axle joints' wrenches and the frames into ``record`` (its lateral columns left). Returns (the event's step or -1,
+    the last step, the samples recorded); (q, v) end at the event's state (or the last step's without one)."""
+    indices, threshold, on_velocity = event
+    wheel_v, axle_joints, frame_joints = outputs
+    n, extra = steps
+    s, nv = state, v.size
+    previous = forces[3]
+    whole = np.array([[0, nv]], dtype=np.int64)
+    a, half, dq, predicted = np.zeros(nv), np.zeros(nv), np.zeros(nv), np.zeros(nv)
+    found_q, found_v = q.copy(), v.copy()
+    forward_dynamics(tree, state, gear, forces, q, v, wrench, -1.0, 0.0, whole, a)
+    found, count, i = -1, 0, 0
+    for i in range(n + extra):
+        wheels[i, 0] = i * h
+        for k in range(wheel_v.size):
+            wheels[i, 1 + k] = v[wheel_v[k]]
+        if found < 0:
+            largest = -np.inf
+            for k in range(indices.size):
+                largest = max(largest, v[indices[k]] if on_velocity else q[indices[k]])
+            if largest > threshold:
+                found = i
+                found_q[:], found_v[:] = q, v
+                if extra == 0:
+                    break
+        if found >= 0 and i >= found + extra:
+            break
+        if found < 0 and i % stride == 0:
+            forward_kinematics(tree, q, v, s.limi, s.omi, s.velocity)
+            rnea(tree, s.limi, s.velocity, v, a, forces[1], forces[2], s.acceleration, s.f, s.bias)
+            for k in range(axle_joints.size):
+                record.wrench[count, k] = s.f[axle_joints[k]]
+            for k in range(frame_joints.size):
+                record.frames[count, k] = s.omi[frame_joints[k]]
+            record.time[count] = i * h
+            count += 1
+        for k in range(nv):
+            half[k] = v[k] + 0.5 * h * a[k]
+            dq[k] = h * half[k]
+        integrate(tree, q, dq, q)
+        previous[:] = a
+        for k in range(nv):
+            predicted[k] = half[k] + 0.5 * h * a[k]
+        forward_dynamics(tree, state, gear, forces, q, predicted, wrench, h, 0.5 * h, whole, a)
+        for k in range(nv):
+            v[k] = half[k] + 0.5 * h * a[k]
+    if found >= 0:
+        q[:], v[:] = found_q, found_v
+    return found, i, count

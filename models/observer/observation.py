@@ -32,7 +32,7 @@ from models.observer.result import (
     ObserverOptions,
     load_peaks,
 )
-from models.observer.simulation import LoadHistory, ObserverModel
+from models.observer.simulation import AlignmentEvent, LoadHistory, ObserverModel
 from models.synth.kinematics import GRAVITY_WORLD
 from models.synth.sensors import radio_altimeter_zero_height
 
@@ -258,16 +258,11 @@ def _observe_landing(
     )
     if spin_up is not None:
         alignment, event_time = "wheel_speed", spin_up
-
-        def event(q: np.ndarray, v: np.ndarray) -> bool:
-            return bool(v[model.main_wheel_v].max() > options.wheel_speed_threshold)
+        event = AlignmentEvent("wheel_speed", options.wheel_speed_threshold)
     else:
         wow_rate = min(channels[aircraft.weight_on_wheels[p]].frequency for p in MAIN_GEAR_POSITIONS)
         alignment, event_time = "weight_on_wheels", touchdown - 0.5 / wow_rate - aircraft.squat_switch.delay
-        threshold = aircraft.squat_switch.threshold_stroke
-
-        def event(q: np.ndarray, v: np.ndarray) -> bool:
-            return bool(q[model.main_strut_q].max() > threshold)
+        event = AlignmentEvent("stroke", aircraft.squat_switch.threshold_stroke)
 
     fused: CgVelocity | None = None
 

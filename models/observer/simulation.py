@@ -26,15 +26,14 @@ the base model, recorded at the output rate only.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Literal
 
 import numpy as np
 import pinocchio as pin
 
-from models.gear import GearDynamics, GearForces, Runway, build_aircraft_model
-from models.gear.kernels import se3_array, spatial_array
+from models.gear import GearForces, Runway, build_aircraft_model
 from models.gear.kinematics import rotation_from_quaternion
 from models.gear.result import MAIN_GEAR_POSITIONS
 from models.gear.simulation import extended_stroke
@@ -51,6 +50,15 @@ MAX_FREE_PHASE = 0.5
 #: the gear block of the mass matrix is recomputed once a gear coordinate (wheel angles aside) moved this
 #: far since the last ``crba``, m or rad (1 mm of stroke changes it by ~1e-3 relative)
 MASS_MATRIX_TOLERANCE = 1e-3
+
+
+@dataclass(frozen=True)
+class AlignmentEvent:
+    """The end of the free phase: a main wheel's speed (rad/s, ``"wheel_speed"``) or a main strut's stroke (m,
+    ``"stroke"``) above ``threshold``."""
+
+    quantity: Literal["wheel_speed", "stroke"]
+    threshold: float
 
 
 @dataclass
@@ -82,11 +90,11 @@ class LoadHistory:
 
 
 class _Recorder:
-    """Axle loads and frames of the main gears per call, copied from arrays aliasing ``pinocchio.Data``
-    (no Python object per joint); the side-force terms of the lateral-velocity estimate only if ``lateral``."""
+    """Up to ``capacity`` output samples of a compiled run (:attr:`recording`), ``count`` of them filled: simulation
+    time s, the joint wrenches of the main gears' axle joints (N, N m, joint frames), the frames ``oMi`` (12 floats)
+    of the base and the axles; the side-force terms of the lateral-velocity estimate (NaN but on trial runs)."""
 
-    def __init__(self, model: ObserverModel, capacity: int, lateral: bool):
-        self.model, self.lateral = model, lateral
+    def __init__(self, capacity: int):
         self.time = np.empty(capacity)
         self.wrench = np.empty((capacity, len(MAIN_GEAR_POSITIONS), 6))
         self.frames = np.empty((capacity, 1 + len(MAIN_GEAR_POSITIONS), 12))
@@ -94,23 +102,6 @@ class _Recorder:
         self.cornering = np.full(capacity, np.nan)
         self.recorded_side_force = np.full(capacity, np.nan)
         self.count = 0
-
-    def __call__(self, t: float, recorded_side_force: float = np.nan) -> None:
-        """Store the loads from ``data.f`` and the frames of the last ``rnea`` at simulation time ``t``; with
-        ``lateral`` (a trial run of the lateral-velocity estimate) only the side-force terms, the loads NaN."""
-        m, i = self.model, self.count
-        if self.lateral:
-            self.wrench[i] = np.nan
-            self.frames[i] = m.placements[m.frame_joints]
-            forces = m.gear_forces
-            self.side_force[i] = forces.contact_force[1].sum()
-            self.cornering[i] = m.cornering(forces)
-            self.recorded_side_force[i] = recorded_side_force
-        else:
-            self.wrench[i] = m.joint_wrenches[m.axle_joints]
-            self.frames[i] = m.placements[m.frame_joints]
-        self.time[i] = t
-        self.count += 1
 
     @property
     def recording(self) -> kernels.Recording:
@@ -179,8 +170,6 @@ class ObserverModel:
         gears = self.gear_model.gears
         self.axle_joints = np.array([gears[p].axle_joint for p in MAIN_GEAR_POSITIONS])
         self.frame_joints = np.concatenate([[self.base_joint], self.axle_joints])
-        self.placements = se3_array(self.data.oMi, self.model.njoints)
-        self.joint_wrenches = spatial_array(self.data.f, self.model.njoints)
         self.main_wheel_v = np.array([v for p in MAIN_GEAR_POSITIONS for v in gears[p].wheel_v])
         self.main_strut_q = np.array([gears[p].strut_q for p in MAIN_GEAR_POSITIONS])
         self.main_wheel_joints = [j for n, _, j in self.gear_model.wheels if n in MAIN_GEAR_POSITIONS]
@@ -196,12 +185,6 @@ class ObserverModel:
         self.tree_state = kernels.TreeState.empty(self.model.njoints, self.model.nv, self.shape_q.size)
         self.imu_offset = aircraft.imu_position - aircraft.gear.cg_from_datum(cg_mac)
         self.main_radius = aircraft.gear.main_gears[MAIN_GEAR_POSITIONS[0]].tyre.unloaded_radius
-
-    def cornering(self, forces: GearForces) -> float:
-        """Local cornering stiffness ``-dFy/d alpha`` summed over the tyres at the last evaluation, N/rad."""
-        return kernels.cornering_stiffness(
-            self.tyre_table, forces.normal_force, forces.slip_ratio, forces.slip_angle, CORNERING_PERTURBATION
-        )
 
     def initial_state(
         self, quaternion: np.ndarray, angular_velocity: np.ndarray, velocity_world: np.ndarray
@@ -237,58 +220,38 @@ class ObserverModel:
         q: np.ndarray,
         v: np.ndarray,
         force_body: np.ndarray,
-        event: Callable[[np.ndarray, np.ndarray], bool],
+        event: AlignmentEvent,
         spin_up: float = 0.0,
     ) -> tuple[np.ndarray, np.ndarray, float, LoadHistory, np.ndarray]:
-        """Integrate under gear forces and a constant body-axis force at the CG until ``event(q, v)``, by
-        velocity Verlet with linearly implicit strut damping as :func:`models.gear.dynamics.integrate`
-        (observer-1.5; was semi-implicit Euler).
+        """Integrate under gear forces and a constant body-axis force at the CG until the ``event``, by velocity
+        Verlet with linearly implicit strut damping as :func:`models.gear.dynamics.integrate` (observer-1.5; was
+        semi-implicit Euler), in one compiled call (:func:`kernels.free_run`).
 
         Returns the state at the event, its simulation time, the loads recorded on the way and the
         main-gear wheel speeds (steps, 1 + wheels): time s and rad/s per step, continued ``spin_up`` s
         past the event (for the alignment with the recorded spin-up).
         """
         h = self.options.time_step
-        stride = self.output_stride
-        wrench = np.concatenate([force_body, np.zeros(3)])
-
-        def base_forces(tau: np.ndarray, q_: np.ndarray, v_: np.ndarray, t_: float) -> None:
-            tau[:6] = wrench
-
-        dynamics = GearDynamics(self.gear_forces, base_forces)
         steps = int(MAX_FREE_PHASE / h)
         extra = int(round(spin_up / h))
-        recorder = _Recorder(self, steps // stride + 2, lateral=False)
+        recorder = _Recorder(steps // self.output_stride + 2)
         wheels = np.zeros((steps + extra + 1, 1 + self.main_wheel_v.size))
-        found = None
         forces = self.gear_forces
         forces.reset_tyre_relaxation()  # a new run: not the last run's tyre forces (observer-1.4 kept them)
-        a = dynamics.acceleration(q, v, 0.0)
-        forces.implicit_strut_damping(h)
+        q, v = q.copy(), v.copy()
+        watched = self.main_wheel_v if event.quantity == "wheel_speed" else self.main_strut_q
         try:
-            for i in range(steps + extra):
-                wheels[i, 0], wheels[i, 1:] = i * h, v[self.main_wheel_v]
-                if found is None and event(q, v):
-                    found = (q.copy(), v.copy(), i * h, recorder.history(), i)
-                    if extra == 0:
-                        break
-                if found is not None and i >= found[4] + extra:
-                    break
-                if found is None and i % stride == 0:
-                    pin.rnea(self.model, self.data, q, v, a, forces.fext)
-                    recorder(i * h)
-                half = v + 0.5 * h * a
-                q = pin.integrate(self.model, q, h * half)
-                forces.advance(h)  # tyre relaxation state to the next step (models.gear v1.2)
-                forces.previous_acceleration[:] = a
-                a = dynamics.acceleration(q, half + 0.5 * h * a, (i + 1) * h)
-                v = half + 0.5 * h * a
+            found, last, recorder.count = kernels.free_run(
+                self.tree, self.tree_state, forces.arrays, self._forces(), q, v,
+                np.concatenate([force_body, np.zeros(3)]), h, self.output_stride, (steps, extra),
+                (watched, event.threshold, event.quantity == "wheel_speed"),
+                (self.main_wheel_v, self.axle_joints, self.frame_joints), recorder.recording, wheels,
+            )  # fmt: skip
         finally:
-            forces.implicit_strut_damping(0.0)
-        if found is None:
+            forces.implicit_strut_damping(0.0)  # the run's implicit strut damping set the armature
+        if found < 0:
             raise ObserverError(f"no main-gear contact within {MAX_FREE_PHASE} s of the estimated touchdown")
-        q, v, time, history, _ = found
-        return q, v, time, history, wheels[: i + 1]
+        return q, v, found * h, recorder.history(), wheels[: last + 1]
 
     @property
     def output_stride(self) -> int:
@@ -317,7 +280,7 @@ class ObserverModel:
         base_q, base_v, base_a, side = self.base_trajectory(
             q, v, start + record_offset + np.arange(n) * h, motion, heading_reference, velocity
         )
-        recorder = _Recorder(self, n // stride + 1, lateral)
+        recorder = _Recorder(n // stride + 1)
         forces = self.gear_forces
         try:
             recorder.count = kernels.prescribed_run(

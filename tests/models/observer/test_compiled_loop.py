@@ -11,8 +11,15 @@ import pinocchio as pin
 import pytest
 
 from models.gear import LandingScenario, load_gear_definition, simulate_touchdown
-from models.observer import ObserverOptions, load_aircraft_definition, observe
-from models.observer.simulation import MASS_MATRIX_TOLERANCE, LoadHistory, ObserverModel, _Recorder
+from models.gear.kernels import se3_array, spatial_array
+from models.observer import ObserverOptions, kernels, load_aircraft_definition, observe
+from models.observer.simulation import (
+    CORNERING_PERTURBATION,
+    MASS_MATRIX_TOLERANCE,
+    LoadHistory,
+    ObserverModel,
+    _Recorder,
+)
 from models.synth import load_sensor_suite
 from models.synth.dataset import record_flight
 
@@ -33,7 +40,8 @@ def pinocchio_prescribed_phase(
     motion, offset, heading, velocity = motion_args
     base_q, base_v, base_a, side = m.base_trajectory(q, v, start + offset + np.arange(n) * h, motion, heading, velocity)
     q, v, a, half = q.copy(), v.copy(), np.zeros(model.nv), np.zeros(model.nv)
-    recorder = _Recorder(m, n // stride + 1, lateral)
+    recorder = _Recorder(n // stride + 1)
+    placements, wrenches = se3_array(data.oMi, model.njoints), spatial_array(data.f, model.njoints)
     forces.implicit_strut_damping(h)
     mass, mass_q = np.zeros((model.nv, model.nv)), np.full(m.shape_q.size, np.inf)
     for i in range(n):
@@ -56,9 +64,20 @@ def pinocchio_prescribed_phase(
         if i > 0:
             v[6:] = half[6:] + 0.5 * h * a[6:]
         if i % stride == 0:
-            if not lateral:
+            k = recorder.count
+            if lateral:
+                recorder.side_force[k] = forces.contact_force[1].sum()
+                recorder.cornering[k] = kernels.cornering_stiffness(
+                    m.tyre_table, forces.normal_force, forces.slip_ratio, forces.slip_angle, CORNERING_PERTURBATION
+                )
+                recorder.recorded_side_force[k] = side[i]
+                recorder.wrench[k] = np.nan
+            else:
                 pin.rnea(model, data, q, v, a, fext)
-            recorder(start + i * h, side[i])
+                recorder.wrench[k] = wrenches[m.axle_joints]
+            recorder.frames[k] = placements[m.frame_joints]
+            recorder.time[k] = start + i * h
+            recorder.count += 1
     forces.implicit_strut_damping(0.0)
     return recorder.history()
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -10,11 +12,12 @@ from scipy.spatial.transform import Rotation
 from models.flight_data import parameters as names
 from models.gear import GearDynamics
 from models.gear.dynamics import integrate
+from models.gear.kernels import se3_array, spatial_array
 from models.gear.kinematics import rotation_from_euler, rotation_from_quaternion
 from models.observer import ObserverOptions, load_aircraft_definition, simulation
 from models.observer.channels import FlightChannels, Series
 from models.observer.kinematics import RecordedMotion, body_rates_from_euler, quaternion_from_euler
-from models.observer.simulation import ObserverModel, _Recorder
+from models.observer.simulation import AlignmentEvent, ObserverModel, _Recorder
 from models.synth.kinematics import FLU_TO_FRD, point_acceleration, specific_force
 
 RNG = np.random.default_rng(5)
@@ -111,16 +114,20 @@ def test_initial_state_just_above_the_runway(observer_model):
     assert touching.sum() >= 1 and not touching[-2:].any()
 
 
-def test_recorder_reads_axle_wrenches_and_frames_from_pinocchio_data(observer_model):
+def test_recorded_history_is_the_load_on_the_gear_in_axle_and_body_axes(observer_model):
+    """_Recorder.history: the axle loads are the joint wrenches negated (the wheels' load on the gear), the frames the
+    rotation of each axle against the base, from Pinocchio's data."""
     m = observer_model
     q, v = m.initial_state(Rotation.from_euler("xyz", [0.05, -0.1, 0.3]).as_quat(), np.zeros(3), np.zeros(3))
     q[7:] += RNG.uniform(-0.05, 0.05, m.model.nq - 7)  # flexed axles: axle frames rotate against the body
-    pin.forwardKinematics(m.model, m.data, q)
     pin.rnea(m.model, m.data, q, v, RNG.normal(0.0, 1.0, m.model.nv))
-    recorder = _Recorder(m, 1, lateral=False)
-    recorder(0.0)
+    recorder = _Recorder(1)
+    recorder.wrench[0] = wrenches = spatial_array(m.data.f, m.model.njoints)[m.axle_joints]
+    recorder.frames[0] = se3_array(m.data.oMi, m.model.njoints)[m.frame_joints]
+    recorder.time[0], recorder.count = 0.0, 1
     history = recorder.history()
     base = m.data.oMi[m.base_joint].rotation
+    assert np.abs(wrenches).max() > 1e3
     for k, joint in enumerate(m.axle_joints.tolist()):
         np.testing.assert_allclose(history.axle_load[k, 0], -m.data.f[joint].vector)
         np.testing.assert_allclose(history.body_from_axle[k, 0], base.T @ m.data.oMi[joint].rotation, atol=1e-14)
@@ -136,9 +143,20 @@ def test_free_phase_is_the_base_models_velocity_verlet(observer_model):
     v0[:3] = rotation_from_quaternion(q0[3:7]).T @ np.array([65.0, 0.3, -2.0])
     force = np.array([0.0, 0.0, 0.9 * m.mass * 9.81])
 
+    def base_forces(tau: np.ndarray, q_: np.ndarray, v_: np.ndarray, t_: float) -> None:
+        tau[:6] = np.concatenate([force, np.zeros(3)])
+
+    def reference(duration: float, on_step: Callable[..., None]) -> tuple[np.ndarray, np.ndarray]:
+        m.gear_forces.reset_tyre_relaxation()
+        return integrate(GearDynamics(m.gear_forces, base_forces), q0, v0, duration, h, on_step)
+
+    strokes: list[float] = []
+    reference((steps + 5) * h, lambda i, t, q_, v_, a_: strokes.append(q_[m.main_strut_q].max()))
+    threshold = 0.5 * (strokes[steps - 1] + strokes[steps])
+    assert max(strokes[:steps]) < threshold < strokes[steps]  # the event comes at the 40th step
+
     def run() -> tuple[np.ndarray, np.ndarray, float]:
-        calls = iter(range(steps + 1))
-        q, v, time, _, _ = m.free_phase(q0, v0, force, lambda q_, v_: next(calls) >= steps)
+        q, v, time, _, _ = m.free_phase(q0, v0, force, AlignmentEvent("stroke", threshold))
         return q, v, time
 
     q, v, time = run()
@@ -147,12 +165,7 @@ def test_free_phase_is_the_base_models_velocity_verlet(observer_model):
     again = run()  # a second run does not start from the first one's tyre relaxation states
     np.testing.assert_array_equal(again[0], q)
     np.testing.assert_array_equal(again[1], v)
-    m.gear_forces.reset_tyre_relaxation()
-
-    def base_forces(tau: np.ndarray, q_: np.ndarray, v_: np.ndarray, t_: float) -> None:
-        tau[:6] = np.concatenate([force, np.zeros(3)])
-
-    expected_q, expected_v = integrate(GearDynamics(m.gear_forces, base_forces), q0, v0, steps * h, h, lambda *_: None)
+    expected_q, expected_v = reference(steps * h, lambda *_: None)
     assert np.abs(expected_v[m.main_strut_q - 1]).max() > 0.1
     np.testing.assert_allclose(q, expected_q, atol=1e-12)
     np.testing.assert_allclose(v, expected_v, atol=1e-9)

@@ -11,7 +11,15 @@ import numpy as np
 
 from models.compiled import kernel
 from models.gear.kernels import TYRE_COLUMNS, Floats, GearArrays, Indices, fiala, gear_forces
-from models.gear.tree import KinematicTree, crba, forward_kinematics, integrate, rnea
+from models.gear.tree import (
+    COMPOSITE_COLUMNS,
+    KinematicTree,
+    crba,
+    forward_kinematics,
+    integrate,
+    joint_velocities,
+    rnea,
+)
 from models.gear.tyre import TyreArrays
 
 
@@ -21,35 +29,42 @@ def tyre_table(tyres: TyreArrays) -> np.ndarray:
 
 
 @kernel()
-def cholesky_solve_blocks(
-    mass: np.ndarray, blocks: np.ndarray, rhs: np.ndarray, out: np.ndarray, work: np.ndarray
-) -> None:
-    """``out[s:s+n] = M[s:s+n, s:s+n]^-1 rhs[s:s+n]`` for each diagonal block ``(s, n)`` of ``blocks`` (the gears:
-    independent subtrees of the base, so ``M_gg`` is block diagonal; or the whole matrix). ``M`` symmetric positive
-    definite, only its upper triangle read (what ``pinocchio.crba`` fills); Cholesky factors in ``work``."""
+def cholesky_blocks(mass: Floats, blocks: Indices, factors: Floats) -> None:
+    """Cholesky factors ``L`` (lower, in ``factors`` (nv, nv) at the blocks' places) of each diagonal block
+    ``(s, n)`` of ``blocks`` of ``mass`` (the gears: independent subtrees of the base, so ``M_gg`` is block
+    diagonal; or the whole matrix), ``M`` symmetric positive definite, only its upper triangle read (what
+    ``pinocchio.crba`` fills)."""
     for b in range(blocks.shape[0]):
         start, n = blocks[b, 0], blocks[b, 1]
-        for j in range(n):
-            s = mass[start + j, start + j]
-            for k in range(j):
-                s -= work[j, k] * work[j, k]
+        for j in range(start, start + n):
+            s = mass[j, j]
+            for k in range(start, j):
+                s -= factors[j, k] * factors[j, k]
             d = math.sqrt(s)
-            work[j, j] = d
-            for i in range(j + 1, n):
-                s = mass[start + j, start + i]
-                for k in range(j):
-                    s -= work[i, k] * work[j, k]
-                work[i, j] = s / d
-        for i in range(n):  # L y = rhs
-            s = rhs[start + i]
-            for k in range(i):
-                s -= work[i, k] * out[start + k]
-            out[start + i] = s / work[i, i]
-        for i in range(n - 1, -1, -1):  # L^T x = y
-            s = out[start + i]
-            for k in range(i + 1, n):
-                s -= work[k, i] * out[start + k]
-            out[start + i] = s / work[i, i]
+            factors[j, j] = d
+            for i in range(j + 1, start + n):
+                s = mass[j, i]
+                for k in range(start, j):
+                    s -= factors[i, k] * factors[j, k]
+                factors[i, j] = s / d
+
+
+@kernel()
+def cholesky_solve(factors: Floats, blocks: Indices, rhs: Floats, out: Floats) -> None:
+    """``out[s:s+n] = M[s:s+n, s:s+n]^-1 rhs[s:s+n]`` for each block ``(s, n)``, from :func:`cholesky_blocks`'s
+    ``factors``: ``L y = rhs``, ``L^T x = y``."""
+    for b in range(blocks.shape[0]):
+        start, n = blocks[b, 0], blocks[b, 1]
+        for i in range(start, start + n):
+            s = rhs[i]
+            for k in range(start, i):
+                s -= factors[i, k] * out[k]
+            out[i] = s / factors[i, i]
+        for i in range(start + n - 1, start - 1, -1):
+            s = out[i]
+            for k in range(i + 1, start + n):
+                s -= factors[k, i] * out[k]
+            out[i] = s / factors[i, i]
 
 
 @kernel()
@@ -68,9 +83,9 @@ def cornering_stiffness(
 class TreeState(NamedTuple):
     """Work arrays of the compiled step loops (:func:`prescribed_run`) for a model of ``joints`` joints and ``nv``
     velocity coordinates: ``liMi``, ``oMi`` (joints, 12), spatial ``velocity`` and ``acceleration`` (joints, 6), joint
-    wrenches ``f`` (joints, 6), ``bias`` (nv,) generalized forces, ``mass`` (nv, nv) joint-space inertia, ``composite``
-    (joints, 6, 6) inertias, ``cholesky`` (nv, nv) factors, ``mass_q`` (shape coordinates,) where ``mass``
-    was computed; see :mod:`models.gear.tree`."""
+    wrenches ``f`` (joints, 6), ``bias`` (nv,) generalized forces, ``mass`` (nv, nv) joint-space inertia,
+    ``composite`` (joints, ``COMPOSITE_COLUMNS``) inertias, ``cholesky`` (nv, nv) factors of ``mass``, ``mass_q``
+    (shape coordinates,) where ``mass`` was computed; see :mod:`models.gear.tree`."""
 
     limi: Floats
     omi: Floats
@@ -87,7 +102,7 @@ class TreeState(NamedTuple):
     def empty(cls, joints: int, nv: int, shape_coordinates: int) -> TreeState:
         return cls(
             np.zeros((joints, 12)), np.zeros((joints, 12)), np.zeros((joints, 6)), np.zeros((joints, 6)),
-            np.zeros((joints, 6)), np.zeros(nv), np.zeros((nv, nv)), np.zeros((joints, 6, 6)),
+            np.zeros((joints, 6)), np.zeros(nv), np.zeros((nv, nv)), np.zeros((joints, COMPOSITE_COLUMNS)),
             np.zeros((nv, nv)), np.zeros(shape_coordinates),
         )  # fmt: skip
 
@@ -129,9 +144,10 @@ def gear_acceleration(
         moved = moved or abs(q[shape_q[k]] - s.mass_q[k]) > tolerance
     if moved:
         crba(tree, s.limi, armature, s.composite, s.mass)
+        cholesky_blocks(s.mass, blocks, s.cholesky)
         for k in range(shape_q.size):
             s.mass_q[k] = q[shape_q[k]]
-    cholesky_solve_blocks(s.mass, blocks, tau - s.bias, a, s.cholesky)
+    cholesky_solve(s.cholesky, blocks, tau - s.bias, a)
 
 
 @kernel()
@@ -192,7 +208,7 @@ def prescribed_run(
                 record.cornering[count] = cornering_stiffness(tyre_table, out[9], out[11], out[12], perturbation)
                 record.recorded_side_force[count] = side[i]
             else:
-                forward_kinematics(tree, q, v, s.limi, s.omi, s.velocity)  # at the corrected gear velocity
+                joint_velocities(tree, s.limi, v, s.velocity)  # at the corrected gear velocity
                 rnea(tree, s.limi, s.velocity, v, a, fext, armature, s.acceleration, s.f, s.bias)
                 for k in range(axle_joints.size):
                     record.wrench[count, k] = s.f[axle_joints[k]]
@@ -220,7 +236,8 @@ def forward_dynamics(
     a[:] = 0.0
     rnea(tree, s.limi, s.velocity, v, a, fext, armature, s.acceleration, s.f, s.bias)
     crba(tree, s.limi, armature, s.composite, s.mass)
-    cholesky_solve_blocks(s.mass, whole, tau - s.bias, a, s.cholesky)
+    cholesky_blocks(s.mass, whole, s.cholesky)
+    cholesky_solve(s.cholesky, whole, tau - s.bias, a)
 
 
 @kernel()

@@ -7,7 +7,7 @@ import pytest
 from models.gear import build_aircraft_model, load_gear_definition
 from models.gear.kernels import se3_array, spatial_array
 from models.gear.multibody import LandingGearModel, build_drop_rig_model
-from models.gear.tree import crba, forward_kinematics, kinematic_tree, rnea
+from models.gear.tree import COMPOSITE_COLUMNS, crba, forward_kinematics, kinematic_tree, rnea
 
 RNG = np.random.default_rng(17)
 
@@ -50,7 +50,7 @@ def test_kernels_equal_pinocchio_on_random_states(build):
     nj, nv = model.njoints, model.nv
     limi, omi, velocity = np.zeros((nj, 12)), np.zeros((nj, 12)), np.zeros((nj, 6))
     acceleration, f, tau = np.zeros((nj, 6)), np.zeros((nj, 6)), np.zeros(nv)
-    composite, mass = np.zeros((nj, 6, 6)), np.zeros((nv, nv))
+    composite, mass = np.zeros((nj, COMPOSITE_COLUMNS)), np.zeros((nv, nv))
     for _ in range(10):
         q, v, a, wrenches = _random_state(model)
         model.armature[:] = RNG.uniform(0.0, 50.0, nv)

@@ -7,7 +7,9 @@ Per Table 1 kind one scenario (3 s simulated, the base model's default duration)
 50 Hz (no noise); the observer reads the recorded ``FlightData`` (file reading excluded, it is the flight
 data helper's). Rows: the default observer, and with the lateral-velocity estimate off (what its trial
 runs cost). One core (BLAS threads pinned to 1), CPU time of this process, minimum over repeats; the JIT
-compile/cache-load cost is paid by a warm-up call before timing.
+compile/cache-load cost is paid by a warm-up call before timing. Figures (with the load average) in
+models/observer/README.md, "Speed": with the compiled step loops 0.097-0.117 s median, 0.142-0.151 s worst at
+load 11-12 (was 0.238 / 0.280 s on a quiet machine with the Python loops).
 """
 
 from __future__ import annotations

@@ -87,22 +87,24 @@ def create_app() -> FastAPI:
         lifespan=lifespan,
         redirect_slashes=False,  # Starlette's slash redirect would take its Location from the client's Host
     )
-    install_docs(app)
-    install_dashboard(app)
     install_problem_handlers(app)
     app.add_exception_handler(sqlalchemy.exc.TimeoutError, database_busy)
     app.add_exception_handler(sqlalchemy.exc.OperationalError, database_busy)
     app.add_middleware(ReadCache)  # inside the gate: the key and rate limit are checked first
     app.add_middleware(RequestGate, streaming_paths=UPLOAD_PATH)
     app.add_middleware(RequestObservability)  # outermost: sees every answer, the gate's too
+    # a request is matched against the routes in this order (each costs a few microseconds), so the most read come
+    # first: health probes, then the dashboards' fatigue and fleet views
     app.include_router(health_router)
-    app.include_router(metrics_router)
+    app.include_router(fatigue_router)
     app.include_router(fleet_router)
     app.include_router(flights_router)
-    app.include_router(auth_router)
-    app.include_router(mappings_router)
-    app.include_router(fatigue_router)
     app.include_router(processing_router)
+    app.include_router(mappings_router)
+    app.include_router(auth_router)
+    app.include_router(metrics_router)
+    install_dashboard(app)
+    install_docs(app)
     return app
 
 

@@ -2,17 +2,18 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Annotated, Generic, TypeVar, TypeVarTuple
+from typing import Annotated, Any, Generic, TypeVar, TypeVarTuple
 
 from fastapi import Depends, Query, Request, Response
 from pydantic import BaseModel
-from sqlalchemy import Row, Select, func, select
+from sqlalchemy import Row, RowMapping, Select, bindparam, func, select
 from sqlalchemy.orm import Session
 
 from app.config import get_settings
 from app.fields import INT32_MAX
+from app.responses import json_response
 
 Item = TypeVar("Item", bound=BaseModel)
 Ts = TypeVarTuple("Ts")
@@ -86,3 +87,52 @@ def paginate(
     return Page[schema](  # type: ignore[valid-type]
         items=items, total=total, limit=params.limit, offset=params.offset, next=next_url
     )
+
+
+@dataclass(frozen=True)
+class PagedQuery:
+    """A list statement with bind parameters (filtered and ordered), its count and its page (``:limit``,
+    ``:offset``), built once (:func:`page_response` runs them)."""
+
+    count: Select[int]
+    page: Select[*tuple[Any, ...]]
+
+    @classmethod
+    def of(cls, statement: Select[*tuple[Any, ...]]) -> PagedQuery:
+        return cls(
+            select(func.count()).select_from(statement.order_by(None).subquery()),
+            statement.limit(bindparam("limit")).offset(bindparam("offset")),
+        )
+
+
+def page_of(
+    session: Session,
+    query: PagedQuery,
+    values: Mapping[str, Any],
+    params: PageParams,
+    request: Request,
+    build: Callable[[RowMapping], dict[str, Any]],
+) -> tuple[dict[str, Any], dict[str, str] | None]:
+    """One page of ``query`` run with ``values``: the :class:`Page` body of ``build(row)`` items (JSON values, see
+    :func:`app.responses.json_response`) and its headers, ``Link: <…>; rel="next"`` as :func:`paginate` sets it."""
+    connection = session.connection()
+    total = connection.execute(query.count, values).scalar_one()
+    rows = connection.execute(query.page, {**values, "limit": params.limit, "offset": params.offset}).mappings()
+    items = [build(row) for row in rows]
+    next_url = None
+    if params.offset + len(items) < total:
+        next_url = page_url(request, params.limit, params.offset + params.limit)
+    body = {"items": items, "total": total, "limit": params.limit, "offset": params.offset, "next": next_url}
+    return body, {"Link": f'<{next_url}>; rel="next"'} if next_url is not None else None
+
+
+def page_response(
+    session: Session,
+    query: PagedQuery,
+    values: Mapping[str, Any],
+    params: PageParams,
+    request: Request,
+    build: Callable[[RowMapping], dict[str, Any]],
+) -> Response:
+    """:func:`page_of` as the JSON answer."""
+    return json_response(*page_of(session, query, values, params, request, build))

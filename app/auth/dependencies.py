@@ -2,22 +2,56 @@
 
 from __future__ import annotations
 
-from collections.abc import Awaitable, Callable
-from typing import Annotated
+from collections.abc import AsyncIterator, Awaitable, Callable, Iterator
+from typing import Annotated, TypeVar
 
+import anyio
+from anyio.lowlevel import RunVar
 from fastapi import Depends, Request
 from sqlalchemy.orm import Session
+from starlette.concurrency import run_in_threadpool
 
 from app.auth.gate import principal_of, unauthorized
 from app.auth.service import Principal
 from app.config import get_settings
-from app.db import get_session
+from app.db import get_session, run_in_session
 from app.problems import Problem
 
-#: the request's session: closed as soon as the route function returns (before the response is serialised), and
-#: at most ``db_pool_size`` at once per process (a request waits for one without holding a thread), so requests
-#: never queue on the connection pool while holding its connections
-SessionDep = Annotated[Session, Depends(get_session, scope="function", max_concurrency=get_settings().db_pool_size)]
+T = TypeVar("T")
+
+_session_slots: RunVar[anyio.Semaphore] = RunVar("gearlife_session_slots")
+
+
+def session_slots() -> anyio.Semaphore:
+    """The event loop's ``db_pool_size`` session slots: a request holds one while it holds a session, and waits for
+    one without holding a thread, so requests never queue on the connection pool while holding its connections."""
+    try:
+        return _session_slots.get()
+    except LookupError:
+        slots = anyio.Semaphore(get_settings().db_pool_size)
+        _session_slots.set(slots)
+        return slots
+
+
+async def _session_slot() -> AsyncIterator[None]:
+    async with session_slots():
+        yield
+
+
+def _slotted_session(_slot: Annotated[None, Depends(_session_slot, scope="function")]) -> Iterator[Session]:
+    yield from get_session()
+
+
+#: the request's session, in a session slot: closed as soon as the route function returns (before the response is
+#: serialised); opening and closing it cost a thread hop each, besides the route's (see :func:`in_session`)
+SessionDep = Annotated[Session, Depends(_slotted_session, scope="function")]
+
+
+async def in_session(function: Callable[..., T], *args: object) -> T:
+    """``function(session, *args)`` in one worker thread with a session of its own, opened and closed there, in a
+    session slot as :data:`SessionDep` takes: for a read route that is a coroutine, one thread hop instead of three."""
+    async with session_slots():
+        return await run_in_threadpool(run_in_session, function, *args)
 
 
 def require_scope(*scopes: str) -> Callable[..., Awaitable[Principal]]:

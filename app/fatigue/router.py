@@ -6,48 +6,42 @@ from typing import Annotated, Literal
 
 from fastapi import APIRouter, Query, Request, Response
 
-from app.auth.dependencies import Reader, SessionDep
+from app.auth.dependencies import Reader, in_session
 from app.config import get_settings
 from app.fatigue import service
 from app.fatigue.schemas import ComponentFatigue, FatigueHistoryPoint, GearFatigue
 from app.fields import INT32_MAX, PathId, QueryId, RegistrationFilter, TextFilter
-from app.pagination import Page, Pagination, paginate
+from app.pagination import Page, Pagination, page_response
 from app.problems import problem_responses
+from app.responses import json_response
 from app.vocabulary import GearPositionName
 
 router = APIRouter(prefix="/v1", tags=["fatigue"], responses=problem_responses(401, 403, 404, 422))
 
 
 @router.get("/components/{component_id}/fatigue", response_model=ComponentFatigue)
-def component_fatigue(component_id: PathId, principal: Reader, session: SessionDep) -> ComponentFatigue:
+async def component_fatigue(component_id: PathId, principal: Reader) -> Response:
     """Fatigue index, D_LG, governing hot spot and plane, remaining flight cycles and certified life of a component."""
-    return service.component_fatigue(session, principal.operator_id, component_id)
+    return json_response(await in_session(service.component_fatigue, principal.operator_id, component_id))
 
 
 @router.get("/components/{component_id}/fatigue/history", response_model=Page[FatigueHistoryPoint])
-def fatigue_history(
-    component_id: PathId, principal: Reader, session: SessionDep, page: Pagination, request: Request, response: Response
-) -> Page[FatigueHistoryPoint]:
+async def fatigue_history(component_id: PathId, principal: Reader, page: Pagination, request: Request) -> Response:
     """The fatigue index after each counted landing, against flight cycles and touchdown time."""
-    stmt = service.history_query(session, principal.operator_id, component_id)
-    return paginate(session, stmt, page, request, response, FatigueHistoryPoint, build=service.history_point)
+    return await in_session(service.history_page, principal.operator_id, component_id, page, request)
 
 
 @router.get("/aircraft/{aircraft_id}/gears/{position}/fatigue", response_model=GearFatigue)
-def gear_fatigue(
-    aircraft_id: PathId, position: GearPositionName, principal: Reader, session: SessionDep
-) -> GearFatigue:
+async def gear_fatigue(aircraft_id: PathId, position: GearPositionName, principal: Reader) -> Response:
     """The component fitted at a gear position now and its fatigue (``component_id`` null when empty)."""
-    return service.gear_fatigue(session, principal.operator_id, aircraft_id, position)
+    return json_response(await in_session(service.gear_fatigue, principal.operator_id, aircraft_id, position))
 
 
 @router.get("/fleet/gears", response_model=Page[GearFatigue])
-def fleet_gears(
+async def fleet_gears(
     principal: Reader,
-    session: SessionDep,
     page: Pagination,
     request: Request,
-    response: Response,
     aircraft_id: QueryId = None,
     registration: RegistrationFilter = None,
     aircraft_type: TextFilter = None,
@@ -70,7 +64,7 @@ def fleet_gears(
     ] = None,
     sort: service.SortKey = "fatigue_index",
     order: Literal["asc", "desc"] = "desc",
-) -> Page[GearFatigue]:
+) -> Response:
     """Every gear of the operator's fleet with its fitted component and fatigue (with the imputed damage of
     cycles without flight data in ``coverage``), for dashboards.
 
@@ -78,24 +72,28 @@ def fleet_gears(
     type, position, governing limit, a minimum fatigue index or status.
     """
     settings = get_settings()
-    stmt = service.gear_query(
-        principal.operator_id,
-        aircraft_id=aircraft_id,
-        registration=registration,
-        aircraft_type=aircraft_type,
-        position=position,
-        governing_limit=governing_limit,
-        min_fatigue_index=min_fatigue_index,
-        status=None
-        if status is None
-        else service.status_condition(
-            status,
-            coming_due_fatigue_index or settings.dashboard_coming_due_fatigue_index,
+    filters = {
+        "aircraft_id": aircraft_id,
+        "registration": registration,
+        "aircraft_type": aircraft_type,
+        "position": position,
+        "governing_limit": governing_limit,
+        "min_fatigue_index": min_fatigue_index,
+    }
+    values = {name: value for name, value in filters.items() if value is not None}
+    if status is not None:
+        values["coming_due_fatigue_index"] = coming_due_fatigue_index or settings.dashboard_coming_due_fatigue_index
+        values["coming_due_cycles"] = (
             settings.dashboard_coming_due_remaining_cycles
             if coming_due_remaining_cycles is None
-            else coming_due_remaining_cycles,
-        ),
+            else coming_due_remaining_cycles
+        )
+    query = service.gear_page_query(
+        frozenset(name for name in service.GEAR_FILTERS if filters[name] is not None),
+        min_fatigue_index=min_fatigue_index is not None,
+        status=status,
         sort=sort,
         descending=order == "desc",
     )
-    return paginate(session, stmt, page, request, response, GearFatigue, build=service.gear_of)
+    values.update(service.fatigue_parameters(principal.operator_id))
+    return await in_session(page_response, query, values, page, request, service.gear_of)

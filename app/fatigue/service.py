@@ -9,22 +9,25 @@ indexed queries whatever the number of flights stored; only the FI history pages
 from __future__ import annotations
 
 from collections.abc import Iterable
+from functools import lru_cache
 from typing import Any, Literal
 
 import numpy as np
-from sqlalchemy import ColumnElement, Select, and_, case, false, func, or_, select, true
+from sqlalchemy import ColumnElement, Float, RowMapping, Select, String, and_, bindparam, case, func, or_, select, true
 from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.orm import Session, defer
+from starlette.requests import Request
+from starlette.responses import Response
 
 from app.config import get_settings
 from app.db import utcnow
-from app.fatigue.schemas import ComponentFatigue, Fatigue, FatigueHistoryPoint, GearFatigue, Installation
 from app.fatigue.tables import ComponentFatigueState, DamageContribution, FatigueResult, ImputedDamageRate
-from app.fleet.service import get_component
+from app.fleet.service import OWNED_COMPONENT
 from app.fleet.tables import Aircraft, Component, GearPosition, LogCardEntry
+from app.pagination import PagedQuery, PageParams, page_response
 from app.processing.engine import current_versions
 from app.processing.tables import ObservedLanding
-from app.tenancy import not_found, where_equal
+from app.tenancy import not_found
 from app.uncertainty.service import current_band_version, fatigue_band
 from app.uncertainty.tables import ComponentBand
 from app.vocabulary import LogCardEvent
@@ -55,40 +58,21 @@ def model_version() -> str:
     return current_versions().model_version
 
 
-def fatigue_of(
-    state: ComponentFatigueState | None,
-    result: FatigueResult | None,
-    coverage: dict[str, Any] | None,
-    band: ComponentBand | None,
-) -> Fatigue:
-    """The API view of a state row, its assessment and coverage (all null before the first landing)."""
-    counted = result if state is not None and result is not None and result.flight_cycles > 0 else None
-    return Fatigue(
-        fatigue_index=counted.fatigue_index if counted is not None else None,
-        d_lg=counted.d_lg if counted is not None else None,
-        governing_hot_spot=counted.governing_hot_spot if counted is not None else None,
-        governing_plane_deg=counted.governing_plane_deg if counted is not None else None,
-        flight_cycles=result.flight_cycles if result is not None else 0,
-        scatter_factor=result.scatter_factor if result is not None else None,
-        damage_rate=counted.damage_rate if counted is not None else None,
-        remaining_useful_life=counted.remaining_useful_life if counted is not None else None,
-        remaining_flight_cycles=counted.remaining_flight_cycles if counted is not None else None,
-        remaining_reason=result.remaining_reason if result is not None else "no landing processed yet",
-        cycles_since_new=state.cycles_since_new if state is not None else None,
-        certified_life_remaining=state.certified_life_remaining if state is not None else None,
-        remaining_cycles=state.remaining_cycles if state is not None else None,
-        governing_limit=state.governing_limit if state is not None else None,
-        coverage=coverage,
-        provenance=result.provenance if result is not None else None,
-        computed_at=result.computed_at if result is not None else None,
-        band=fatigue_band(result, band) if state is not None else None,
-    )
+def fatigue_parameters(operator_id: int) -> dict[str, Any]:
+    """The bind parameters every read statement of this module takes: the caller's operator, the model version and
+    bands in force (``band_version`` null: bands off, no band row matches) and the time the log card is read at."""
+    return {
+        "operator_id": operator_id,
+        "model_version": model_version(),
+        "band_version": current_band_version(),
+        "now": utcnow(),
+    }
 
 
-def fitted_positions(operator_id: int, positions: Select[int] | None = None) -> Select[int, int]:
-    """(gear_position_id, component_id) of the component fitted at each of the operator's positions now
-    (the latest effective entry there is an installation; at a swap instant the incoming one), or at the
-    ``positions`` (a select of gear position ids) only."""
+def fitted_positions(positions: Select[int] | None = None) -> Select[int, int]:
+    """(gear_position_id, component_id) of the component fitted at each of the operator's (``:operator_id``)
+    positions at ``:now`` (the latest effective entry there is an installation; at a swap instant the incoming
+    one), or at the ``positions`` (a select of gear position ids) only."""
     superseded = select(LogCardEntry.supersedes_id).where(LogCardEntry.supersedes_id.is_not(None))
     installs_first = case((LogCardEntry.event == LogCardEvent.INSTALL, 0), else_=1)
     ranked = (
@@ -104,9 +88,9 @@ def fitted_positions(operator_id: int, positions: Select[int] | None = None) -> 
             .label("rank"),
         )
         .where(
-            LogCardEntry.aircraft_id.in_(select(Aircraft.id).where(Aircraft.operator_id == operator_id)),
+            LogCardEntry.aircraft_id.in_(select(Aircraft.id).where(Aircraft.operator_id == bindparam("operator_id"))),
             LogCardEntry.id.not_in(superseded),
-            LogCardEntry.performed_at <= utcnow(),
+            LogCardEntry.performed_at <= bindparam("now"),
             LogCardEntry.gear_position_id.in_(positions) if positions is not None else true(),
         )
         .subquery()
@@ -223,51 +207,61 @@ REMAINING_FLIGHT_CYCLES_WITH_IMPUTED = case(
 ).label("remaining_flight_cycles_with_imputed")
 
 
-def imputed_coverage(
-    coverage: dict[str, Any] | None,
-    component: Component,
-    state: ComponentFatigueState,
-    rate: ImputedDamageRate | None,
-    with_imputed: tuple[float | None, float | None],
-) -> dict[str, Any] | None:
-    """Coverage with the cycles the log card counts but no flight file covers (and those before monitoring),
-    charged a conservative damage each (the part number's rate); ``with_imputed`` is the row's
-    (:data:`FATIGUE_INDEX_WITH_IMPUTED`, :data:`REMAINING_FLIGHT_CYCLES_WITH_IMPUTED`)."""
-    if coverage is None:
-        return None
-    unobserved = state.landings_without_data + component.cycles_since_new_at_induction
-    per_landing = rate.damage_per_landing if rate is not None else None
-    imputed = 0.0 if unobserved == 0 else None if per_landing is None else unobserved * per_landing
-    return {
-        **coverage,
-        "log_card_cycles": state.log_card_cycles,
-        "landings_without_data": state.landings_without_data,
-        "cycles_before_monitoring": component.cycles_since_new_at_induction,
-        "imputed_damage_per_landing": per_landing,
-        "imputed_damage": imputed,
-        "imputation": f"P{rate.percentile:g} of {rate.landings} observed landings of P/N {component.part_number}"
-        if unobserved and rate is not None
-        else None,
-        "fatigue_index_with_imputed": with_imputed[0],
-        "remaining_flight_cycles_with_imputed": with_imputed[1],
-    }
+#: a component's identity and fatigue figures as :func:`with_fatigue` adds them (labelled columns, no ORM objects:
+#: the fleet page reads 50 rows of six tables; ``*_id`` null: no such row)
+FATIGUE_COLUMNS = (
+    Component.part_number,
+    Component.serial_number,
+    Component.life_limit_cycles,
+    Component.cycles_since_new_at_induction,
+    ComponentFatigueState.id.label("state_id"),
+    ComponentFatigueState.cycles_since_new,
+    ComponentFatigueState.certified_life_remaining,
+    ComponentFatigueState.remaining_cycles,
+    ComponentFatigueState.governing_limit,
+    ComponentFatigueState.hard_landings,
+    ComponentFatigueState.log_card_cycles,
+    ComponentFatigueState.landings_without_data,
+    FatigueResult.id.label("result_id"),
+    FatigueResult.flight_cycles,
+    FatigueResult.d_lg,
+    FatigueResult.fatigue_index,
+    FatigueResult.scatter_factor,
+    FatigueResult.damage_rate,
+    FatigueResult.remaining_useful_life,
+    FatigueResult.remaining_flight_cycles,
+    FatigueResult.remaining_reason,
+    FatigueResult.governing_hot_spot,
+    FatigueResult.governing_plane_deg,
+    FatigueResult.coverage,
+    FatigueResult.provenance,
+    FatigueResult.computed_at,
+    ImputedDamageRate.id.label("rate_id"),
+    ImputedDamageRate.percentile.label("rate_percentile"),
+    ImputedDamageRate.landings.label("rate_landings"),
+    ImputedDamageRate.damage_per_landing,
+    FATIGUE_INDEX_WITH_IMPUTED,
+    REMAINING_FLIGHT_CYCLES_WITH_IMPUTED,
+    ComponentBand.id.label("band_id"),
+    ComponentBand.samples.label("band_samples"),
+    ComponentBand.landings_covered.label("band_landings_covered"),
+    ComponentBand.landings_counted.label("band_landings_counted"),
+    ComponentBand.ratio_p5.label("band_ratio_p5"),
+    ComponentBand.ratio_p50.label("band_ratio_p50"),
+    ComponentBand.ratio_p95.label("band_ratio_p95"),
+    ComponentBand.nominal_coverage.label("band_nominal_coverage"),
+    ComponentBand.model_version.label("band_model_version"),
+    ComponentBand.band_version.label("band_band_version"),
+)
 
 
 def with_fatigue(stmt: Select[*tuple[Any, ...]]) -> Select[*tuple[Any, ...]]:
     """``stmt`` (joining :class:`Component`) outer-joined to the component's state, assessment and part-number
-    rate under the model version in force, the imputed figures and the band under the bands in force: the
-    columns :func:`fatigue_of_row` reads."""
-    version = model_version()
-    band_version = current_band_version()
+    rate under the model version in force (``:model_version``), the imputed figures and the band under the bands in
+    force (``:band_version``): the columns :data:`FATIGUE_COLUMNS` that :func:`fatigue_of` reads."""
+    version = bindparam("model_version", type_=String())
     return (
-        stmt.add_columns(
-            ComponentFatigueState,
-            FatigueResult,
-            ImputedDamageRate,
-            FATIGUE_INDEX_WITH_IMPUTED,
-            REMAINING_FLIGHT_CYCLES_WITH_IMPUTED,
-            ComponentBand,
-        )
+        stmt.add_columns(*FATIGUE_COLUMNS)
         .outerjoin(
             ComponentFatigueState,
             and_(ComponentFatigueState.component_id == Component.id, ComponentFatigueState.model_version == version),
@@ -286,63 +280,166 @@ def with_fatigue(stmt: Select[*tuple[Any, ...]]) -> Select[*tuple[Any, ...]]:
             and_(
                 ComponentBand.component_id == Component.id,
                 ComponentBand.model_version == version,
-                ComponentBand.band_version == band_version if band_version is not None else false(),
+                ComponentBand.band_version == bindparam("band_version"),  # null (bands off) matches no row
             ),
         )
-        .options(*WITHOUT_STREAMING_STATE, defer(ComponentBand.damage_ratios))
     )
 
 
-def fatigue_of_row(component: Component, row: Any) -> Fatigue:
-    """The fatigue of ``component`` from the last six columns of a :func:`with_fatigue` row."""
-    state, result, rate, *with_imputed, band = row[-6:]
-    coverage = (
-        None
-        if state is None or result is None
-        else imputed_coverage(result.coverage, component, state, rate, tuple(with_imputed))
+def imputed_coverage(row: RowMapping) -> dict[str, Any]:
+    """The assessment's coverage with the cycles the log card counts but no flight file covers (and those before
+    monitoring), charged a conservative damage each (the part number's rate), of a :func:`with_fatigue` row with
+    a state and an assessment."""
+    unobserved = row["landings_without_data"] + row["cycles_since_new_at_induction"]
+    per_landing = row["damage_per_landing"]
+    imputed = 0.0 if unobserved == 0 else None if per_landing is None else unobserved * per_landing
+    has_rate = row["rate_id"] is not None
+    return {
+        **row["coverage"],
+        "log_card_cycles": row["log_card_cycles"],
+        "landings_without_data": row["landings_without_data"],
+        "cycles_before_monitoring": row["cycles_since_new_at_induction"],
+        "imputed_damage_per_landing": per_landing,
+        "imputed_damage": imputed,
+        "imputation": f"P{row['rate_percentile']:g} of {row['rate_landings']} observed landings of P/N "
+        f"{row['part_number']}"
+        if unobserved and has_rate
+        else None,
+        "fatigue_index_with_imputed": row["fatigue_index_with_imputed"],
+        "remaining_flight_cycles_with_imputed": row["remaining_flight_cycles_with_imputed"],
+    }
+
+
+#: the band row's columns :func:`app.uncertainty.service.fatigue_band` reads
+BAND_FIGURES = (
+    "samples",
+    "landings_covered",
+    "landings_counted",
+    "ratio_p5",
+    "ratio_p50",
+    "ratio_p95",
+    "nominal_coverage",
+    "model_version",
+    "band_version",
+)
+
+
+def band_of(row: RowMapping) -> dict[str, Any] | None:
+    """The band of a :func:`with_fatigue` row with a state (:func:`app.uncertainty.service.fatigue_band`), as JSON."""
+    if row["band_id"] is None or row["result_id"] is None:
+        return None
+    result = FatigueResult(
+        flight_cycles=row["flight_cycles"],
+        d_lg=row["d_lg"],
+        scatter_factor=row["scatter_factor"],
+        damage_rate=row["damage_rate"],
     )
-    return fatigue_of(state, result, coverage, band)
+    band = ComponentBand(**{column: row[f"band_{column}"] for column in BAND_FIGURES})
+    figures = fatigue_band(result, band)
+    return None if figures is None else figures.model_dump(mode="json")
 
 
-def component_fatigue(session: Session, operator_id: int, component_id: int) -> ComponentFatigue:
-    """One of the operator's components with its fatigue (404 otherwise)."""
-    row = session.execute(
-        with_fatigue(select(Component).where(Component.id == component_id, Component.operator_id == operator_id))
-    ).one_or_none()
+def fatigue_of(row: RowMapping) -> dict[str, Any]:
+    """The API view (:class:`~app.fatigue.schemas.Fatigue`, as JSON values) of a :func:`with_fatigue` row: the
+    state, its assessment and coverage (all null before the first landing)."""
+    state, result = row["state_id"] is not None, row["result_id"] is not None  # an assessment implies its state
+    counted = result and row["flight_cycles"] > 0
+
+    def if_counted(name: str) -> Any:
+        return row[name] if counted else None
+
+    return {
+        "fatigue_index": if_counted("fatigue_index"),
+        "d_lg": if_counted("d_lg"),
+        "governing_hot_spot": if_counted("governing_hot_spot"),
+        "governing_plane_deg": if_counted("governing_plane_deg"),
+        "flight_cycles": row["flight_cycles"] if result else 0,
+        "scatter_factor": row["scatter_factor"] if result else None,
+        "damage_rate": if_counted("damage_rate"),
+        "remaining_useful_life": if_counted("remaining_useful_life"),
+        "remaining_flight_cycles": if_counted("remaining_flight_cycles"),
+        "remaining_reason": row["remaining_reason"] if result else "no landing processed yet",
+        "cycles_since_new": row["cycles_since_new"] if state else None,
+        "certified_life_remaining": row["certified_life_remaining"] if state else None,
+        "remaining_cycles": row["remaining_cycles"] if state else None,
+        "governing_limit": row["governing_limit"] if state else None,
+        "coverage": imputed_coverage(row) if result else None,
+        "provenance": row["provenance"] if result else None,
+        "computed_at": row["computed_at"] if result else None,
+        "band": band_of(row) if state else None,
+    }
+
+
+@lru_cache
+def component_statement() -> Select[*tuple[Any, ...]]:
+    """The operator's component ``:component_id`` with its fatigue (:func:`with_fatigue`) and where it is fitted at
+    ``:now`` (``installed_*`` null: nowhere); built once, run with :func:`fatigue_parameters`."""
+    ever_fitted = select(LogCardEntry.gear_position_id).where(LogCardEntry.component_id == bindparam("component_id"))
+    fitted = fitted_positions(ever_fitted).subquery()
+    installed = (
+        select(
+            fitted.c.component_id,
+            Aircraft.id.label("installed_aircraft_id"),
+            Aircraft.registration.label("installed_registration"),
+            GearPosition.position.label("installed_position"),
+        )
+        .join(GearPosition, GearPosition.id == fitted.c.gear_position_id)
+        .join(Aircraft, Aircraft.id == GearPosition.aircraft_id)
+        .subquery()
+    )
+    return with_fatigue(
+        select(
+            Component.id.label("component_id"),
+            installed.c.installed_aircraft_id,
+            installed.c.installed_registration,
+            installed.c.installed_position,
+        )
+        .outerjoin(installed, installed.c.component_id == Component.id)
+        .where(Component.id == bindparam("component_id"), Component.operator_id == bindparam("operator_id"))
+    )
+
+
+def component_fatigue(session: Session, operator_id: int, component_id: int) -> dict[str, Any]:
+    """One of the operator's components with its fatigue (:class:`~app.fatigue.schemas.ComponentFatigue` as JSON
+    values; 404 otherwise)."""
+    row = (
+        session.connection()
+        .execute(component_statement(), {**fatigue_parameters(operator_id), "component_id": component_id})
+        .mappings()
+        .one_or_none()
+    )
     if row is None:
         raise not_found("component", component_id)
-    component = row[0]
-    ever_fitted = select(LogCardEntry.gear_position_id).where(LogCardEntry.component_id == component.id)
-    fitted = fitted_positions(operator_id, ever_fitted).subquery()
-    where = session.execute(
-        select(Aircraft.id, Aircraft.registration, GearPosition.position)
-        .join(GearPosition, GearPosition.aircraft_id == Aircraft.id)
-        .join(fitted, fitted.c.gear_position_id == GearPosition.id)
-        .where(fitted.c.component_id == component.id)
-    ).one_or_none()
-    return ComponentFatigue(
-        component_id=component.id,
-        part_number=component.part_number,
-        serial_number=component.serial_number,
-        life_limit_cycles=component.life_limit_cycles,
-        installed=None
-        if where is None
-        else Installation(aircraft_id=where[0], registration=where[1], position=where[2]),
-        fatigue=fatigue_of_row(component, row),
-    )
+    installed = row["installed_aircraft_id"] is not None
+    return {
+        "component_id": row["component_id"],
+        "part_number": row["part_number"],
+        "serial_number": row["serial_number"],
+        "life_limit_cycles": row["life_limit_cycles"],
+        "installed": {
+            "aircraft_id": row["installed_aircraft_id"],
+            "registration": row["installed_registration"],
+            "position": row["installed_position"],
+        }
+        if installed
+        else None,
+        "fatigue": fatigue_of(row),
+    }
 
 
-def status_condition(
-    status: GearStatus, coming_due_fatigue_index: float, coming_due_cycles: float
-) -> ColumnElement[bool]:
-    """SQL: a :func:`gear_query` row has ``status`` (the dashboard's rule, see :data:`GearStatus`)."""
+def status_condition(status: GearStatus) -> ColumnElement[bool]:
+    """SQL: a :func:`gear_query` row has ``status`` (the dashboard's rule, see :data:`GearStatus`), with the
+    thresholds ``:coming_due_fatigue_index`` and ``:coming_due_cycles``."""
     fatigue_index = FatigueResult.fatigue_index
     remaining = func.coalesce(ComponentFatigueState.remaining_cycles, FatigueResult.remaining_flight_cycles)
     counted = and_(Component.id.is_not(None), FatigueResult.flight_cycles > 0)
     # certified life needs no flight data: spent, the gear is exceeded whether a landing is counted or not
     life_spent = and_(Component.id.is_not(None), ComponentFatigueState.certified_life_remaining <= 0)
     exceeded = or_(life_spent, and_(counted, or_(fatigue_index >= 1, and_(remaining.is_not(None), remaining == 0))))
-    due = or_(fatigue_index >= coming_due_fatigue_index, and_(remaining.is_not(None), remaining <= coming_due_cycles))
+    due = or_(
+        fatigue_index >= bindparam("coming_due_fatigue_index", type_=Float),
+        and_(remaining.is_not(None), remaining <= bindparam("coming_due_cycles", type_=Float)),
+    )
     return {
         "no_data": ~func.coalesce(or_(counted, life_spent), False),
         "exceeded": exceeded,
@@ -351,45 +448,53 @@ def status_condition(
     }[status]
 
 
+#: the :func:`gear_query` filters, by the name of their bind parameter: ``column == :name``
+GEAR_FILTERS = {
+    "aircraft_id": Aircraft.id,
+    "registration": Aircraft.registration,
+    "aircraft_type": Aircraft.aircraft_type,
+    "position": GearPosition.position,
+    "governing_limit": ComponentFatigueState.governing_limit,
+}
+
+
+@lru_cache(maxsize=256)
 def gear_query(
-    operator_id: int,
+    filters: frozenset[str] = frozenset(),
     *,
-    aircraft_id: int | None = None,
-    registration: str | None = None,
-    aircraft_type: str | None = None,
-    position: str | None = None,
-    governing_limit: str | None = None,
-    min_fatigue_index: float | None = None,
-    status: ColumnElement[bool] | None = None,
+    min_fatigue_index: bool = False,
+    status: GearStatus | None = None,
     sort: SortKey = "fatigue_index",
     descending: bool = True,
 ) -> Select[*tuple[Any, ...]]:
-    """Every gear position of the operator's aircraft with the component fitted now and its fatigue
-    (:func:`with_fatigue`), filtered (``status``: a :func:`status_condition`) and sorted, nulls last."""
-    aircraft = select(Aircraft.id).where(Aircraft.operator_id == operator_id)
-    positions = select(GearPosition.id).where(
-        GearPosition.aircraft_id.in_(where_equal(aircraft, (Aircraft.id, aircraft_id)))
-    )
-    fitted = fitted_positions(operator_id, positions if aircraft_id is not None else None).subquery()
+    """Every gear position of the operator's (``:operator_id``) aircraft with the component fitted now and its
+    fatigue (:func:`with_fatigue`), filtered and sorted, nulls last; built once per shape, run with
+    :func:`fatigue_parameters` and a value for each of ``filters`` (names of :data:`GEAR_FILTERS`),
+    ``:min_fatigue_index`` if set and the thresholds of :func:`status_condition` if ``status`` is."""
+    aircraft = select(Aircraft.id).where(Aircraft.operator_id == bindparam("operator_id"))
+    if "aircraft_id" in filters:
+        aircraft = aircraft.where(Aircraft.id == bindparam("aircraft_id"))
+    positions = select(GearPosition.id).where(GearPosition.aircraft_id.in_(aircraft))
+    fitted = fitted_positions(positions if "aircraft_id" in filters else None).subquery()
     stmt = with_fatigue(
-        select(GearPosition, Aircraft, Component)
+        select(
+            GearPosition.position,
+            Aircraft.id.label("aircraft_id"),
+            Aircraft.registration,
+            Aircraft.aircraft_type,
+            Component.id.label("component_id"),
+        )
         .join(Aircraft, GearPosition.aircraft_id == Aircraft.id)
         .outerjoin(fitted, fitted.c.gear_position_id == GearPosition.id)
         .outerjoin(Component, Component.id == fitted.c.component_id)
-        .where(Aircraft.operator_id == operator_id)
+        .where(Aircraft.operator_id == bindparam("operator_id"))
     )
-    stmt = where_equal(
-        stmt,
-        (Aircraft.id, aircraft_id),
-        (Aircraft.registration, registration),
-        (Aircraft.aircraft_type, aircraft_type),
-        (GearPosition.position, position),
-        (ComponentFatigueState.governing_limit, governing_limit),
-    )
-    if min_fatigue_index is not None:
-        stmt = stmt.where(FatigueResult.fatigue_index >= min_fatigue_index)
+    for name in sorted(filters):
+        stmt = stmt.where(GEAR_FILTERS[name] == bindparam(name))
+    if min_fatigue_index:
+        stmt = stmt.where(FatigueResult.fatigue_index >= bindparam("min_fatigue_index", type_=Float))
     if status is not None:
-        stmt = stmt.where(status)
+        stmt = stmt.where(status_condition(status))
     column = {
         "fatigue_index": FatigueResult.fatigue_index,
         "fatigue_index_with_imputed": FATIGUE_INDEX_WITH_IMPUTED,
@@ -404,54 +509,72 @@ def gear_query(
     return stmt.order_by(ordered.nulls_last(), Aircraft.id, GearPosition.id)
 
 
-def gear_of(row: Any) -> GearFatigue:
-    """The API view of a :func:`gear_query` row."""
-    position, aircraft, component, state = row[:4]
-    return GearFatigue(
-        aircraft_id=aircraft.id,
-        registration=aircraft.registration,
-        aircraft_type=aircraft.aircraft_type,
-        position=position.position,
-        component_id=component.id if component is not None else None,
-        part_number=component.part_number if component is not None else None,
-        serial_number=component.serial_number if component is not None else None,
-        life_limit_cycles=component.life_limit_cycles if component is not None else None,
-        fatigue=fatigue_of_row(component, row) if component is not None else None,
-        hard_landings=state.hard_landings if state is not None else 0,
+@lru_cache(maxsize=256)
+def gear_page_query(
+    filters: frozenset[str], *, min_fatigue_index: bool, status: GearStatus | None, sort: SortKey, descending: bool
+) -> PagedQuery:
+    """The fleet page of :func:`gear_query` of that shape, built once."""
+    return PagedQuery.of(
+        gear_query(filters, min_fatigue_index=min_fatigue_index, status=status, sort=sort, descending=descending)
     )
 
 
-def gear_fatigue(session: Session, operator_id: int, aircraft_id: int, position: str) -> GearFatigue:
-    """One gear position of one of the operator's aircraft (404 for an unknown aircraft)."""
-    row = session.execute(gear_query(operator_id, aircraft_id=aircraft_id, position=position)).one_or_none()
+def gear_of(row: RowMapping) -> dict[str, Any]:
+    """The API view (:class:`~app.fatigue.schemas.GearFatigue`, as JSON values) of a :func:`gear_query` row."""
+    fitted = row["component_id"] is not None
+    return {
+        "aircraft_id": row["aircraft_id"],
+        "registration": row["registration"],
+        "aircraft_type": row["aircraft_type"],
+        "position": row["position"],
+        "component_id": row["component_id"],
+        "part_number": row["part_number"] if fitted else None,
+        "serial_number": row["serial_number"] if fitted else None,
+        "life_limit_cycles": row["life_limit_cycles"] if fitted else None,
+        "fatigue": fatigue_of(row) if fitted else None,
+        "hard_landings": row["hard_landings"] if row["state_id"] is not None else 0,
+    }
+
+
+def gear_fatigue(session: Session, operator_id: int, aircraft_id: int, position: str) -> dict[str, Any]:
+    """One gear position of one of the operator's aircraft (:class:`~app.fatigue.schemas.GearFatigue` as JSON
+    values; 404 for an unknown aircraft)."""
+    statement = gear_query(frozenset({"aircraft_id", "position"}))
+    values = {**fatigue_parameters(operator_id), "aircraft_id": aircraft_id, "position": position}
+    row = session.connection().execute(statement, values).mappings().one_or_none()
     if row is None:
         raise not_found("aircraft", aircraft_id)
     return gear_of(row)
 
 
-def history_query(session: Session, operator_id: int, component_id: int) -> Select[DamageContribution, int, bool]:
-    """The assessment after each counted landing of a component, in flight-cycle order."""
-    component = get_component(session, operator_id, component_id)
-    contribution = DamageContribution
-    return (
-        select(contribution, ObservedLanding.aircraft_id, ObservedLanding.hard_landing)
-        .join(ObservedLanding, ObservedLanding.id == contribution.landing_id)
-        .where(contribution.component_id == component.id, contribution.model_version == model_version())
-        .options(defer(contribution.checkpoint))
-        .order_by(contribution.sequence)
+#: the assessment after each counted landing of component ``:component_id`` under ``:model_version``, in
+#: flight-cycle order (:class:`~app.fatigue.schemas.FatigueHistoryPoint`)
+HISTORY = PagedQuery.of(
+    select(
+        (DamageContribution.sequence + 1).label("flight_cycles"),
+        DamageContribution.touchdown_at,
+        DamageContribution.flight_id,
+        ObservedLanding.aircraft_id,
+        DamageContribution.position,
+        DamageContribution.fatigue_index,
+        DamageContribution.d_lg,
+        DamageContribution.damage_increment,
+        ObservedLanding.hard_landing,
     )
+    .join(ObservedLanding, ObservedLanding.id == DamageContribution.landing_id)
+    .where(
+        DamageContribution.component_id == bindparam("component_id"),
+        DamageContribution.model_version == bindparam("model_version"),
+    )
+    .order_by(DamageContribution.sequence)
+)
 
 
-def history_point(row: Any) -> FatigueHistoryPoint:
-    contribution, aircraft_id, hard_landing = row
-    return FatigueHistoryPoint(
-        flight_cycles=contribution.sequence + 1,
-        touchdown_at=contribution.touchdown_at,
-        flight_id=contribution.flight_id,
-        aircraft_id=aircraft_id,
-        position=contribution.position,
-        fatigue_index=contribution.fatigue_index,
-        d_lg=contribution.d_lg,
-        damage_increment=contribution.damage_increment,
-        hard_landing=hard_landing,
-    )
+def history_page(
+    session: Session, operator_id: int, component_id: int, params: PageParams, request: Request
+) -> Response:
+    """One page of the FI history of one of the operator's components (404 otherwise)."""
+    values = {"operator_id": operator_id, "component_id": component_id, "model_version": model_version()}
+    if session.connection().execute(OWNED_COMPONENT, values).one_or_none() is None:
+        raise not_found("component", component_id)
+    return page_response(session, HISTORY, values, params, request, dict)

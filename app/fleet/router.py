@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter, Depends, Request, Response, status
 
-from app.auth.dependencies import Admin, Reader, SessionDep
+from app.auth.dependencies import Admin, Reader, SessionDep, in_session
 from app.fields import PathId, QueryId, RegistrationFilter, TextFilter
 from app.fleet import service
 from app.fleet.schemas import (
@@ -22,6 +22,7 @@ from app.fleet.schemas import (
 from app.pagination import Page, Pagination, paginate
 from app.problems import problem_responses, require_json
 from app.processing.service import recompute_after_log_card_entry
+from app.responses import json_response
 from app.vocabulary import LogCardEvent
 
 router = APIRouter(prefix="/v1", tags=["fleet"], responses=problem_responses(401, 403, 404, 422))
@@ -46,19 +47,15 @@ def create_aircraft(data: AircraftCreate, principal: Admin, session: SessionDep,
 
 
 @router.get("/aircraft", response_model=Page[AircraftRead])
-def list_aircraft(
+async def list_aircraft(
     principal: Reader,
-    session: SessionDep,
     page: Pagination,
     request: Request,
-    response: Response,
     registration: RegistrationFilter = None,
     aircraft_type: TextFilter = None,
-) -> Page[AircraftRead]:
+) -> Response:
     """The operator's aircraft, filtered by exact registration or type."""
-    stmt = service.aircraft_query(principal.operator_id, registration, aircraft_type)
-    result = paginate(session, stmt, page, request, response, AircraftRead, build=service.aircraft_of)
-    return result.model_copy(update={"items": service.with_gear_positions(session, result.items)})
+    return await in_session(service.aircraft_page, principal.operator_id, registration, aircraft_type, page, request)
 
 
 @router.get("/aircraft/{aircraft_id}", response_model=AircraftDetail)
@@ -153,9 +150,9 @@ def add_log_card_entry(
 
 
 @router.get("/components/{component_id}/log-card", response_model=LogCardRead)
-def get_log_card(component_id: PathId, principal: Reader, session: SessionDep) -> LogCardRead:
+async def get_log_card(component_id: PathId, principal: Reader) -> Response:
     """History (corrections included, each marked with what supersedes it), current installation and CSN."""
-    return service.get_log_card(session, principal.operator_id, component_id)
+    return json_response(await in_session(service.get_log_card, principal.operator_id, component_id))
 
 
 @router.get("/log-card-entries", response_model=Page[LogCardEntryRead])

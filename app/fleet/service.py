@@ -8,29 +8,29 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from datetime import datetime, timedelta
-from typing import Any, TypeVarTuple
+from functools import lru_cache
+from typing import Any, Protocol, TypeVarTuple
 
-from sqlalchemy import Row, Select, case, func, select, update
+from sqlalchemy import Select, bindparam, case, func, select, update
 from sqlalchemy.exc import IntegrityError
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import Session, aliased
+from starlette.requests import Request
+from starlette.responses import Response
 
 from app.db import utcnow
 from app.fleet import log_card
 from app.fleet.schemas import (
     AircraftCreate,
-    AircraftRead,
     ComponentCreate,
-    ComponentRead,
     FittedComponent,
-    GearPositionRead,
-    Installation,
     LogCardEntryCreate,
     LogCardEntryRead,
-    LogCardRead,
     RegistrationChangeCreate,
 )
 from app.fleet.tables import Aircraft, Component, GearPosition, LogCardEntry, RegistrationChange
+from app.pagination import PagedQuery, PageParams, page_of
 from app.problems import Problem
+from app.responses import json_response
 from app.tenancy import get_owned, not_found, where_equal
 from app.vocabulary import GearPositionName, LogCardEvent
 from models.flight_data.attributes import same_registration
@@ -62,35 +62,48 @@ def create_aircraft(session: Session, operator_id: int, data: AircraftCreate) ->
     return aircraft
 
 
-def aircraft_query(
-    operator_id: int, registration: str | None = None, aircraft_type: str | None = None
-) -> Select[int, str, str, str, datetime]:
-    """The operator's aircraft as plain columns (no ORM objects: a list page is read often), optionally filtered,
-    oldest first; :func:`aircraft_of` makes each row an :class:`AircraftRead`, :func:`with_gear_positions` adds
-    the positions of a page in one query."""
+@lru_cache(maxsize=8)
+def aircraft_query(registration: bool = False, aircraft_type: bool = False) -> PagedQuery:
+    """The operator's (``:operator_id``) aircraft as plain columns (no ORM objects: a list page is read often), filtered
+    by ``:registration`` and ``:aircraft_type`` if set, oldest first; built once per shape. :func:`aircraft_page`
+    runs it."""
     stmt = select(Aircraft.id, Aircraft.registration, Aircraft.msn, Aircraft.aircraft_type, Aircraft.created_at).where(
-        Aircraft.operator_id == operator_id
+        Aircraft.operator_id == bindparam("operator_id")
     )
-    stmt = where_equal(stmt, (Aircraft.registration, registration), (Aircraft.aircraft_type, aircraft_type))
-    return stmt.order_by(Aircraft.id)
+    if registration:
+        stmt = stmt.where(Aircraft.registration == bindparam("registration"))
+    if aircraft_type:
+        stmt = stmt.where(Aircraft.aircraft_type == bindparam("aircraft_type"))
+    return PagedQuery.of(stmt.order_by(Aircraft.id))
 
 
-def aircraft_of(row: Row[int, str, str, str, datetime]) -> AircraftRead:
-    """An :func:`aircraft_query` row, gear positions still empty."""
-    return AircraftRead.model_validate({**row._mapping, "gear_positions": []})
+#: the gear positions of the aircraft ``:aircraft_ids`` (a list)
+GEAR_POSITIONS = (
+    select(GearPosition.aircraft_id, GearPosition.id, GearPosition.position)
+    .where(GearPosition.aircraft_id.in_(bindparam("aircraft_ids", expanding=True)))
+    .order_by(GearPosition.id)
+)
 
 
-def with_gear_positions(session: Session, aircraft: Sequence[AircraftRead]) -> list[AircraftRead]:
-    """The aircraft with their gear positions (one query for all)."""
-    positions: dict[int, list[GearPositionRead]] = {a.id: [] for a in aircraft}
-    rows = session.execute(
-        select(GearPosition.aircraft_id, GearPosition.id, GearPosition.position)
-        .where(GearPosition.aircraft_id.in_(positions))
-        .order_by(GearPosition.id)
-    )
-    for aircraft_id, position_id, position in rows:
-        positions[aircraft_id].append(GearPositionRead(id=position_id, position=position))
-    return [a.model_copy(update={"gear_positions": positions[a.id]}) for a in aircraft]
+def aircraft_page(
+    session: Session,
+    operator_id: int,
+    registration: str | None,
+    aircraft_type: str | None,
+    params: PageParams,
+    request: Request,
+) -> Response:
+    """One page of the operator's aircraft (:class:`~app.fleet.schemas.AircraftRead` items as JSON values), each with
+    its gear positions (one query for the page)."""
+    values = {"operator_id": operator_id, "registration": registration, "aircraft_type": aircraft_type}
+    query = aircraft_query(registration is not None, aircraft_type is not None)
+    body, headers = page_of(session, query, values, params, request, lambda row: {**row, "gear_positions": []})
+    positions = {item["id"]: item["gear_positions"] for item in body["items"]}
+    if positions:
+        rows = session.connection().execute(GEAR_POSITIONS, {"aircraft_ids": list(positions)})
+        for aircraft_id, position_id, position in rows:
+            positions[aircraft_id].append({"id": position_id, "position": position})
+    return json_response(body, headers)
 
 
 def get_aircraft(session: Session, operator_id: int, aircraft_id: int) -> Aircraft:
@@ -364,27 +377,37 @@ def with_successors(session: Session, entries: Sequence[LogCardEntryRead]) -> li
     return [e.model_copy(update={"superseded_by_id": successors.get(e.id)}) for e in entries]
 
 
+#: the latest effective (time, aircraft cycles) reading of aircraft ``:aircraft_id`` on any log card
+LATEST_CYCLE_READING = (
+    _effective(
+        select(LogCardEntry.performed_at, LogCardEntry.aircraft_cycles).where(
+            LogCardEntry.aircraft_id == bindparam("aircraft_id")
+        )
+    )
+    .order_by(LogCardEntry.performed_at.desc(), LogCardEntry.aircraft_cycles.desc())
+    .limit(1)
+)
+
+
 def latest_cycle_reading(session: Session, aircraft_id: int) -> tuple[datetime, int] | None:
     """The aircraft's latest (time, aircraft cycles) reading on any effective log-card entry."""
-    row = session.execute(
-        _effective(
-            select(LogCardEntry.performed_at, LogCardEntry.aircraft_cycles).where(
-                LogCardEntry.aircraft_id == aircraft_id
-            )
-        )
-        .order_by(LogCardEntry.performed_at.desc(), LogCardEntry.aircraft_cycles.desc())
-        .limit(1)
-    ).one_or_none()
+    row = session.connection().execute(LATEST_CYCLE_READING, {"aircraft_id": aircraft_id}).one_or_none()
     return (row.performed_at, row.aircraft_cycles) if row is not None else None
 
 
-def fitted_install(stints: Sequence[log_card.Stint[LogCardEntry]]) -> LogCardEntry | None:
+def fitted_install(stints: Sequence[log_card.Stint[log_card.E]]) -> log_card.E | None:
     """The install entry of the stint still open (the component is fitted now), if any."""
     return stints[-1].install if stints and stints[-1].removal is None else None
 
 
+class Inducted(Protocol):
+    """What :func:`component_cycles` reads of a component (its row, or a row of its columns)."""
+
+    cycles_since_new_at_induction: int
+
+
 def component_cycles(
-    session: Session, component: Component, stints: Sequence[log_card.Stint[LogCardEntry]]
+    session: Session, component: Inducted, stints: Sequence[log_card.Stint[log_card.E]]
 ) -> log_card.CycleCount:
     """A component's cycles since new from its stints (:func:`component_stints`) and, while it is fitted, the
     aircraft's latest cycle reading."""
@@ -393,33 +416,74 @@ def component_cycles(
     return log_card.cycles_since_new(component.cycles_since_new_at_induction, stints, reading)
 
 
-def get_log_card(session: Session, operator_id: int, component_id: int) -> LogCardRead:
-    """A component's full history, where it is fitted now and its cycles since new."""
-    component = get_component(session, operator_id, component_id)
-    entries = session.scalars(
-        select(LogCardEntry)
-        .where(LogCardEntry.component_id == component.id)
-        .order_by(LogCardEntry.performed_at, LogCardEntry.id)
-    ).all()
-    history = with_successors(session, [LogCardEntryRead.model_validate(e) for e in entries])
-    stints = log_card.component_stints(e for e, h in zip(entries, history) if h.superseded_by_id is None)
+#: the columns of :class:`~app.fleet.schemas.ComponentRead`
+COMPONENT_COLUMNS = (
+    Component.id,
+    Component.part_number,
+    Component.serial_number,
+    Component.description,
+    Component.life_limit_cycles,
+    Component.cycles_since_new_at_induction,
+    Component.gear_model,
+    Component.created_at,
+)
+#: the operator's (``:operator_id``) component ``:component_id``
+OWNED_COMPONENT = select(*COMPONENT_COLUMNS).where(
+    Component.id == bindparam("component_id"), Component.operator_id == bindparam("operator_id")
+)
+#: the fields of a log-card entry the API shows
+ENTRY_FIELDS = tuple(LogCardEntryRead.model_fields)
+_successor = aliased(LogCardEntry)
+#: the log-card entries of component ``:component_id`` (:class:`~app.fleet.schemas.LogCardEntryRead`, with the id of
+#: the entry correcting each, and the gear position id the rules read) in time order
+LOG_CARD_ENTRIES = (
+    select(
+        LogCardEntry.id,
+        LogCardEntry.component_id,
+        LogCardEntry.event,
+        LogCardEntry.aircraft_id,
+        GearPosition.position,
+        LogCardEntry.performed_at,
+        LogCardEntry.aircraft_cycles,
+        LogCardEntry.reason,
+        LogCardEntry.release_certificate,
+        LogCardEntry.performed_by,
+        LogCardEntry.supersedes_id,
+        _successor.id.label("superseded_by_id"),
+        LogCardEntry.recorded_at,
+        LogCardEntry.gear_position_id,
+    )
+    .join(GearPosition, GearPosition.id == LogCardEntry.gear_position_id)
+    .outerjoin(_successor, _successor.supersedes_id == LogCardEntry.id)
+    .where(LogCardEntry.component_id == bindparam("component_id"))
+    .order_by(LogCardEntry.performed_at, LogCardEntry.id)
+)
+
+
+def get_log_card(session: Session, operator_id: int, component_id: int) -> dict[str, Any]:
+    """A component's full history, where it is fitted now and its cycles since new
+    (:class:`~app.fleet.schemas.LogCardRead` as JSON values; 404 for another operator's or an unknown component)."""
+    connection = session.connection()
+    values = {"operator_id": operator_id, "component_id": component_id}
+    component = connection.execute(OWNED_COMPONENT, values).one_or_none()
+    if component is None:
+        raise not_found("component", component_id)
+    entries = connection.execute(LOG_CARD_ENTRIES, values).all()
+    stints = log_card.component_stints(e for e in entries if e.superseded_by_id is None)
     fitted = fitted_install(stints)
     count = component_cycles(session, component, stints)
-    installation = (
-        None
+    return {
+        "component": dict(component._mapping),
+        "entries": [{name: e._mapping[name] for name in ENTRY_FIELDS} for e in entries],
+        "current_installation": None
         if fitted is None
-        else Installation(
-            aircraft_id=fitted.aircraft_id,
-            position=fitted.position,
-            installed_at=fitted.performed_at,
-            install_entry_id=fitted.id,
-        )
-    )
-    return LogCardRead(
-        component=ComponentRead.model_validate(component),
-        entries=history,
-        current_installation=installation,
-        cycles_since_new=count.cycles_since_new,
-        cycles_as_of=count.as_of,
-        remaining_cycles=component.life_limit_cycles - count.cycles_since_new,
-    )
+        else {
+            "aircraft_id": fitted.aircraft_id,
+            "position": fitted.position,
+            "installed_at": fitted.performed_at,
+            "install_entry_id": fitted.id,
+        },
+        "cycles_since_new": count.cycles_since_new,
+        "cycles_as_of": count.as_of,
+        "remaining_cycles": component.life_limit_cycles - count.cycles_since_new,
+    }

@@ -452,7 +452,7 @@ def start_api(env: dict[str, str], port: int, workers: int) -> subprocess.Popen[
     process = subprocess.Popen(
         api_command("127.0.0.1", port, workers), cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
     )
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + 180  # a start-up takes ~30 s on this machine at load 12
     while time.monotonic() < deadline:
         try:
             if httpx.get(f"http://127.0.0.1:{port}/health/ready", timeout=2).status_code == 200:

@@ -39,17 +39,31 @@ def euler_from_rotation(rotation: np.ndarray) -> np.ndarray:
     return np.stack([roll, pitch, yaw], axis=-1)
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` over the last axis of (..., 3) arrays, broadcast; as ``np.cross`` (same products and differences)
+    without its ~20 us of axis handling a call (speed: the observer takes thousands of small cross products)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
 def rotation_from_quaternion(quaternion: np.ndarray) -> np.ndarray:
     """``R_WB`` (..., 3, 3) from unit quaternions (..., 4) ordered (x, y, z, w)."""
     x, y, z, w = np.moveaxis(np.asarray(quaternion, dtype=float), -1, 0)
-    return np.stack(
-        [
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], axis=-1),
-            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], axis=-1),
-            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], axis=-1),
-        ],
-        axis=-2,
-    )
+    rotation = np.empty(x.shape + (3, 3))  # filled entry by entry: nested np.stack cost ~60 us a call (speed)
+    rotation[..., 0, 0] = 1 - 2 * (y * y + z * z)
+    rotation[..., 0, 1] = 2 * (x * y - z * w)
+    rotation[..., 0, 2] = 2 * (x * z + y * w)
+    rotation[..., 1, 0] = 2 * (x * y + z * w)
+    rotation[..., 1, 1] = 1 - 2 * (x * x + z * z)
+    rotation[..., 1, 2] = 2 * (y * z - x * w)
+    rotation[..., 2, 0] = 2 * (x * z - y * w)
+    rotation[..., 2, 1] = 2 * (y * z + x * w)
+    rotation[..., 2, 2] = 1 - 2 * (x * x + y * y)
+    return rotation
 
 
 def euler_from_quaternion(quaternion: np.ndarray) -> np.ndarray:

@@ -34,7 +34,7 @@ import numpy as np
 import pinocchio as pin
 
 from models.gear import GearForces, Runway, build_aircraft_model
-from models.gear.kinematics import rotation_from_quaternion
+from models.gear.kinematics import cross, rotation_from_quaternion
 from models.gear.result import MAIN_GEAR_POSITIONS
 from models.gear.simulation import extended_stroke
 from models.gear.tree import kinematic_tree
@@ -350,5 +350,5 @@ class ObserverModel:
         velocity_body = np.einsum("nji,nj->ni", rotation, velocity)
         base_q = np.concatenate([position, quaternion], axis=1)
         base_v = np.concatenate([velocity_body, omega], axis=1)
-        base_a = np.concatenate([accel_body - np.cross(omega, velocity_body), alpha], axis=1)
+        base_a = np.concatenate([accel_body - cross(omega, velocity_body), alpha], axis=1)
         return base_q, base_v, base_a, self.mass * accel_world[:, 1]

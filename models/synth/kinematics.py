@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from models.flight_data.parameters import G0
+from models.gear.kinematics import cross
 
 #: component signs from the y-left/z-up frames used in gearlife to the aerospace y-right/z-down frames
 FLU_TO_FRD = np.array([1.0, -1.0, -1.0])
@@ -21,7 +22,7 @@ GRAVITY_WORLD = np.array([0.0, 0.0, -G0])
 
 def point_velocity(velocity: np.ndarray, angular_velocity: np.ndarray, offset: np.ndarray) -> np.ndarray:
     """Velocity in B, m/s, (n, 3), of the airframe point at ``offset`` (3,) m from the CG in B."""
-    return velocity + np.cross(angular_velocity, offset)
+    return velocity + cross(angular_velocity, offset)
 
 
 def point_acceleration(
@@ -31,8 +32,8 @@ def point_acceleration(
 
     ``a_P = a_CG + alpha x r + omega x (omega x r)`` (tangential and centripetal terms).
     """
-    centripetal = np.cross(angular_velocity, np.cross(angular_velocity, offset))
-    return acceleration + np.cross(angular_acceleration, offset) + centripetal
+    centripetal = cross(angular_velocity, cross(angular_velocity, offset))
+    return acceleration + cross(angular_acceleration, offset) + centripetal
 
 
 def specific_force(acceleration: np.ndarray, rotation: np.ndarray) -> np.ndarray:

@@ -8,6 +8,7 @@ from models.gear import LandingScenario, Runway, build_aircraft_model, load_gear
 from models.gear.controllers import log3
 from models.gear.dynamics import GearDynamics, integrate
 from models.gear.gear_forces import GearForces
+from models.gear.kinematics import cross
 from models.gear.simulation import build_touchdown
 
 D = np.radians
@@ -118,3 +119,11 @@ def test_side_force_and_aligning_moment_follow_the_relaxation_length(backend):
         np.testing.assert_allclose(forces.contact_force[1, loaded] / steady_fy, expected, rtol=1e-9)
         np.testing.assert_allclose(forces.contact_moment[2, loaded] / steady_mz, expected, rtol=1e-9)
     assert expected.min() > 0.95  # followed to the steady state
+
+
+def test_cross_is_numpys_cross():
+    """models.gear.kinematics.cross: the same values as np.cross, bit for bit, broadcast as np.cross."""
+    rng = np.random.default_rng(3)
+    for a_shape, b_shape in [((3,), (3,)), ((50, 3), (3,)), ((50, 3), (50, 3)), ((3,), (4, 50, 3))]:
+        a, b = rng.normal(size=a_shape), rng.normal(size=b_shape)
+        np.testing.assert_array_equal(cross(a, b), np.cross(a, b))

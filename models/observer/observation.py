@@ -21,7 +21,7 @@ from models.gear.kinematics import rotation_from_quaternion
 from models.gear.result import MAIN_GEAR_POSITIONS
 from models.observer.channels import MOTION_CHANNELS, FlightChannels, Series, read_channels
 from models.observer.definition import AircraftDefinition
-from models.observer.kinematics import CgVelocity, RecordedMotion, radio_altitude_contact
+from models.observer.kinematics import CgVelocity, RecordedMotion, low_pass, radio_altitude_contact
 from models.observer.landings import LandingCycle, landing_cycles
 from models.observer.result import (
     OBSERVER_VERSION,
@@ -50,6 +50,12 @@ SIDE_FORCE_WINDOW = (0.3, 1.0)
 #: impact P95 the 1.0 s window raised 1.77 -> 2.27 % with two runs, 1.47 % with a third; 8 side-load scenarios)
 SIDE_FORCE_ITERATIONS = 3
 SIDE_FORCE_TOLERANCE = 0.05
+#: lateral-velocity estimate: simulated and recorded side force both low-passed at this frequency before they are
+#: compared, Hz (observer-1.6): the crab is a slow quantity, while the gear sway (10-20 Hz) in the point-sampled
+#: lateral acceleration aliases at 20 Hz (52 scenarios, 20 Hz: crab error P95 0.27 -> 0.14 m/s, Fy impact P95
+#: 13.7 -> 10.0 %, Mz 10.5 -> 7.5 %; 50 Hz white noise Fy 6.8 -> 4.5 %, Mz 6.2 -> 4.3 %; 3 Hz: 20 Hz Fy 9.6 %,
+#: Mz 8.4 %)
+SIDE_FORCE_CUTOFF = 2.0
 #: spin-up alignment: simulated wheel speeds kept this long past the threshold event, s; contact searched
 #: within this shift of the threshold-based estimate, s; passes (free phase from the new contact) at most
 SPIN_UP_HISTORY = 0.15
@@ -91,14 +97,25 @@ def spin_up_contact_time(recorded: list[tuple[Series, int]], simulated: np.ndarr
 
 def side_force_lateral_velocity(trial: LoadHistory, groundspeed: float, start: float) -> float:
     """Change of the world lateral CG velocity at contact, m/s, that makes the simulated tyre side force
-    match the recorded ``m a_y`` (least squares from ``start`` s on), from a trial run.
+    match the recorded ``m a_y`` (least squares from ``start`` s on, both low-passed at
+    :data:`SIDE_FORCE_CUTOFF`), from a trial run.
 
     Newton step: the side force changes by ``-C dv / V`` for a lateral velocity change ``dv`` with ``C``
-    the tyres' local cornering stiffness in the trial; 0 when no tyre was loaded in the window.
+    the tyres' local cornering stiffness in the trial (low-passed alike); 0 when no tyre was loaded in the window.
     """
-    window = (trial.time >= start) & np.isfinite(trial.recorded_side_force) & (trial.cornering > 0)
-    sensitivity = -trial.cornering[window] / max(groundspeed, 1.0)
-    residual = trial.side_force[window] - trial.recorded_side_force[window]
+    prescribed = np.isfinite(trial.recorded_side_force)
+    time = trial.time[prescribed]
+    if time.size < 2:
+        return 0.0
+    rate = (time.size - 1) / float(time[-1] - time[0])
+    simulated, recorded, cornering = low_pass(
+        np.stack([trial.side_force, trial.recorded_side_force, trial.cornering], -1)[prescribed],
+        rate,
+        SIDE_FORCE_CUTOFF,
+    ).T
+    window = (time >= start) & (trial.cornering[prescribed] > 0)
+    sensitivity = -cornering[window] / max(groundspeed, 1.0)
+    residual = simulated[window] - recorded[window]
     denominator = float(sensitivity @ sensitivity)
     return float(-(sensitivity @ residual) / denominator) if denominator > 0 else 0.0
 

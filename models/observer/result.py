@@ -15,8 +15,10 @@ from models.gear.result import AXLE_LOAD_COMPONENTS
 #: 1.3: prescribed phase by velocity Verlet with linearly implicit strut damping (as models.gear). 1.4: at 1 ms.
 #: 1.5: free phase by velocity Verlet too, tyre relaxation reset per run; lateral-velocity fit window 0.3-1.0 s
 #: (was 0.6), up to 3 Newton trial runs (were 2) stopping below 0.05 m/s; world x axis from the fused heading
-#: (was the noisy channel); gear mass matrix reused while the gear coordinates move less than 1 mm / 1 mrad
-OBSERVER_VERSION = "observer-1.5"
+#: (was the noisy channel); gear mass matrix reused while the gear coordinates move less than 1 mm / 1 mrad.
+#: 1.6: the lateral-velocity fit compares simulated and recorded side force low-passed at 2 Hz (the aliased gear
+#: sway of a 20 Hz record biased the crab)
+OBSERVER_VERSION = "observer-1.6"
 
 
 class ObserverError(ValueError):

@@ -10,7 +10,8 @@ from models.flight_data import parameters as names
 from models.observer import ObserverError, load_aircraft_definition, observe
 from models.observer.channels import OPTIONAL_RATES, REQUIRED_RATES, Series, read_channels
 from models.observer.landings import held, landing_cycles
-from models.observer.observation import newton_root, wheel_spin_up_time
+from models.observer.observation import newton_root, side_force_lateral_velocity, wheel_spin_up_time
+from models.observer.simulation import LoadHistory
 
 AIRCRAFT = load_aircraft_definition()
 UNITS = {
@@ -106,3 +107,26 @@ def test_newton_root_stops_at_tolerance():
 
     assert newton_root(step, 1e-3, 20) == pytest.approx(2.0, abs=2e-3)
     assert newton_root(step, 1e-3, 2) == pytest.approx(1.5) and len(calls) > 2
+
+
+@pytest.mark.parametrize("phase", [0.0, 3.0])
+def test_side_force_fit_is_not_biased_by_aliased_gear_sway(phase):
+    """A trial whose side force is the truth's but for a lateral velocity 0.2 m/s off, both with a 15 Hz gear sway
+    of 30 kN, the truth point-sampled at 20 Hz (as the recorder does) and interpolated: the Newton step recovers
+    the 0.2 m/s within 0.02 m/s (observer-1.6, both low-passed at 2 Hz; observer-1.5 compared them as they are,
+    and the sway's 5 Hz alias left 0.07 m/s at these phases)."""
+    time = np.arange(0.0, 1.0, 1e-3)
+    cornering, groundspeed, offset = 4.0e6, 65.0, 0.2
+    sway = 30e3 * np.sin(2 * np.pi * 15.0 * time + phase)
+    simulated = -60e3 * np.exp(-time / 0.4) + sway
+    truth = simulated - cornering / groundspeed * offset  # the side force at a lateral velocity 0.2 m/s higher
+    samples = np.arange(0.0, 1.0, 0.05)
+    trial = LoadHistory(
+        time=time,
+        axle_load=np.zeros((2, time.size, 6)),
+        body_from_axle=np.zeros((2, time.size, 3, 3)),
+        side_force=simulated,
+        cornering=np.full(time.size, cornering),
+        recorded_side_force=np.interp(time, samples, np.interp(samples, time, truth)),
+    )
+    assert side_force_lateral_velocity(trial, groundspeed, 0.3) == pytest.approx(offset, abs=0.02)

@@ -12,12 +12,14 @@ below it; deflection ``R0 - r``; contact point ``c - r d``.
 
 from __future__ import annotations
 
+import functools
 from typing import Literal
 
 import numpy as np
 import pinocchio as pin
 
 from models.gear import kernels
+from models.gear.definition import FlexibilityParameters, ShockAbsorberParameters
 from models.gear.flexibility import Flexibility
 from models.gear.multibody import LandingGearModel
 from models.gear.runway import Runway
@@ -58,6 +60,26 @@ def tip_mass_matrix(gear_model: LandingGearModel, name: str) -> np.ndarray:
     return mass[np.ix_(flex, flex)] - coupling @ np.linalg.solve(mass[np.ix_(wheels, wheels)], coupling.T)
 
 
+@functools.lru_cache(maxsize=64)
+def _shock_absorber(parameters: ShockAbsorberParameters, temperature: float) -> ShockAbsorber:
+    """The (read-only) :class:`ShockAbsorber` of ``parameters`` at ``temperature`` K, built once: its gas-spring
+    tables cost ~1 ms a gear, and the observer builds a ``GearForces`` per landing (speed)."""
+    return ShockAbsorber(parameters, temperature)
+
+
+def _flexibility(p: FlexibilityParameters, extended_length: float, stroke: float, tip_mass: np.ndarray) -> Flexibility:
+    """The (read-only) :class:`Flexibility` of these arguments, built once (its modal damping solves 25 eigenproblems,
+    ~2 ms a gear)."""
+    return _cached_flexibility(p, extended_length, stroke, tip_mass.tobytes())
+
+
+@functools.lru_cache(maxsize=64)
+def _cached_flexibility(
+    p: FlexibilityParameters, extended_length: float, stroke: float, tip_mass: bytes
+) -> Flexibility:
+    return Flexibility(p, extended_length, stroke, np.frombuffer(tip_mass).reshape(5, 5))
+
+
 class GearForces:
     """Generalized gear forces and tyre contact wrenches of a :class:`LandingGearModel`.
 
@@ -74,9 +96,9 @@ class GearForces:
         model, data = gear_model.model, gear_model.data
         self.runway = runway
         params = gear_model.gear_parameters
-        self.shock_absorbers = {n: ShockAbsorber(p.shock_absorber, ambient_temperature) for n, p in params.items()}
+        self.shock_absorbers = {n: _shock_absorber(p.shock_absorber, ambient_temperature) for n, p in params.items()}
         self.flexibilities = {
-            n: Flexibility(p.flexibility, p.extended_length, p.shock_absorber.stroke, tip_mass_matrix(gear_model, n))
+            n: _flexibility(p.flexibility, p.extended_length, p.shock_absorber.stroke, tip_mass_matrix(gear_model, n))
             for n, p in params.items()
             if p.flexibility is not None
         }

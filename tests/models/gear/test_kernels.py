@@ -127,3 +127,15 @@ def test_cross_is_numpys_cross():
     for a_shape, b_shape in [((3,), (3,)), ((50, 3), (3,)), ((50, 3), (50, 3)), ((3,), (4, 50, 3))]:
         a, b = rng.normal(size=a_shape), rng.normal(size=b_shape)
         np.testing.assert_array_equal(cross(a, b), np.cross(a, b))
+
+
+def test_gear_forces_share_the_tables_of_equal_parameters():
+    """The shock absorbers and flexibilities are built once per parameters (and temperature): a second GearForces of
+    the same gears reuses them, another temperature gets its own gas-spring tables."""
+    gear_model = build_aircraft_model(load_gear_definition(), 60_000.0, 0.25)
+    first, again = (GearForces(gear_model, Runway.from_spec("even"), 288.15) for _ in range(2))
+    warm = GearForces(gear_model, Runway.from_spec("even"), 318.15)
+    assert first.flexibilities and all(again.flexibilities[n] is f for n, f in first.flexibilities.items())
+    for name, shock_absorber in first.shock_absorbers.items():
+        assert again.shock_absorbers[name] is shock_absorber
+        assert np.all(warm.shock_absorbers[name].spring_force_table > shock_absorber.spring_force_table)

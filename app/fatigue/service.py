@@ -286,13 +286,21 @@ def with_fatigue(stmt: Select[*tuple[Any, ...]]) -> Select[*tuple[Any, ...]]:
     )
 
 
+def imputed_damage(row: RowMapping) -> tuple[int, float | None]:
+    """The cycles of a :func:`with_fatigue` row with a state that the log card counts but no flight file covers
+    (and those before monitoring), and the conservative damage they are charged (the part number's rate each; 0
+    for none, None while the part number has no rate)."""
+    unobserved = row["landings_without_data"] + row["cycles_since_new_at_induction"]
+    per_landing = row["damage_per_landing"]
+    return unobserved, 0.0 if unobserved == 0 else None if per_landing is None else unobserved * per_landing
+
+
 def imputed_coverage(row: RowMapping) -> dict[str, Any]:
     """The assessment's coverage with the cycles the log card counts but no flight file covers (and those before
     monitoring), charged a conservative damage each (the part number's rate), of a :func:`with_fatigue` row with
     a state and an assessment."""
-    unobserved = row["landings_without_data"] + row["cycles_since_new_at_induction"]
+    unobserved, imputed = imputed_damage(row)
     per_landing = row["damage_per_landing"]
-    imputed = 0.0 if unobserved == 0 else None if per_landing is None else unobserved * per_landing
     has_rate = row["rate_id"] is not None
     return {
         **row["coverage"],
@@ -335,7 +343,8 @@ def band_of(row: RowMapping) -> dict[str, Any] | None:
         damage_rate=row["damage_rate"],
     )
     band = ComponentBand(**{column: row[f"band_{column}"] for column in BAND_FIGURES})
-    figures = fatigue_band(result, band)
+    cycles_without_data, imputed = imputed_damage(row)
+    figures = fatigue_band(result, band, imputed, cycles_without_data)
     return None if figures is None else figures.model_dump(mode="json")
 
 

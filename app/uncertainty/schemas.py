@@ -34,6 +34,14 @@ class FatigueBand(BandBasis):
     landings_covered: int = Field(description="Counted landings whose band is computed.")
     landings_counted: int = Field(description="Landings counted on the component.")
     coverage: float = Field(description="landings_covered / landings_counted.")
+    fatigue_index_with_imputed: Band | None = Field(
+        None,
+        description="SF (D_LG bound + the imputed damage of the cycles without flight data: a conservative constant, "
+        "not sampled); null while the imputed damage is unknown.",
+    )
+    remaining_flight_cycles_with_imputed: Band | None = Field(
+        None, description="Eq. 8 at each whole-life damage bound over the flight cycles incl. those without data."
+    )
 
 
 class GearLandingBand(BandBasis):

@@ -395,33 +395,55 @@ def current_band_version() -> str | None:
     return None if config is None else config.band_version
 
 
-def fatigue_band(result: FatigueResult | None, band: ComponentBand | None) -> FatigueBand | None:
-    """The component's band from its assessment and band row (None: no band, no landing or no usable sample)."""
+def fatigue_band(
+    result: FatigueResult | None,
+    band: ComponentBand | None,
+    imputed_damage: float | None = 0.0,
+    cycles_without_data: int = 0,
+) -> FatigueBand | None:
+    """The component's band from its assessment and band row (None: no band, no landing or no usable sample);
+    with the whole-life figures over ``cycles_without_data`` more cycles charged ``imputed_damage`` (None:
+    unknown, those figures null)."""
     if result is None or band is None or result.flight_cycles == 0 or band.ratio_p50 is None:
         return None
     ratios = (band.ratio_p5, band.ratio_p50, band.ratio_p95)
     d_lg = [result.d_lg * q if q is not None else None for q in ratios]
 
-    def cycles(damage: float | None) -> float | None:
+    def cycles(damage: float | None, flight_cycles: int) -> float | None:
         if damage is None:
             return None
-        life = remaining_flight_cycles(damage, result.flight_cycles, result.scatter_factor, result.damage_rate)
+        life = remaining_flight_cycles(damage, flight_cycles, result.scatter_factor, result.damage_rate)
         return life.remaining_flight_cycles
 
+    def bands(extra_damage: float, extra_cycles: int) -> tuple[Band, Band]:
+        damage = [None if d is None else d + extra_damage for d in d_lg]
+        fatigue_index = Band(
+            **{k: None if d is None else result.scatter_factor * d for k, d in zip(("p5", "p50", "p95"), damage)}
+        )
+        flight_cycles = result.flight_cycles + extra_cycles
+        remaining = Band(  # the P5 of the remaining cycles from the P95 damage
+            p5=cycles(damage[2], flight_cycles),
+            p50=cycles(damage[1], flight_cycles),
+            p95=cycles(damage[0], flight_cycles),
+        )
+        return fatigue_index, remaining
+
+    fatigue_index, remaining = bands(0.0, 0)
+    with_imputed = None if imputed_damage is None else bands(imputed_damage, cycles_without_data)
     return FatigueBand(
         samples=band.samples,
         nominal_coverage=band.nominal_coverage,
         band_version=band.band_version,
         model_version=band.model_version,
         d_lg=Band(p5=d_lg[0], p50=d_lg[1], p95=d_lg[2]),
-        fatigue_index=Band(
-            **{k: None if d is None else result.scatter_factor * d for k, d in zip(("p5", "p50", "p95"), d_lg)}
-        ),
-        remaining_flight_cycles=Band(p5=cycles(d_lg[2]), p50=cycles(d_lg[1]), p95=cycles(d_lg[0])),
+        fatigue_index=fatigue_index,
+        remaining_flight_cycles=remaining,
         damage_ratio=Band(p5=ratios[0], p50=ratios[1], p95=ratios[2]),
         landings_covered=band.landings_covered,
         landings_counted=result.flight_cycles,
         coverage=min(1.0, band.landings_covered / result.flight_cycles),
+        fatigue_index_with_imputed=None if with_imputed is None else with_imputed[0],
+        remaining_flight_cycles_with_imputed=None if with_imputed is None else with_imputed[1],
     )
 
 

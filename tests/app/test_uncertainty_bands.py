@@ -166,6 +166,9 @@ def test_fatigue_views_carry_the_band_and_its_coverage(fleet: Fleet, client, ten
     assert band["coverage"] == pytest.approx(2 / 3)
     assert band["samples"] == SAMPLES and band["nominal_coverage"] == pytest.approx(4 / 6)
     assert band["model_version"] == current_versions().model_version
+    # every cycle has data: the whole-life band is the band
+    assert band["fatigue_index_with_imputed"] == band["fatigue_index"]
+    assert band["remaining_flight_cycles_with_imputed"] == band["remaining_flight_cycles"]
     gear_view = client.get(
         f"/v1/aircraft/{fleet.aircraft.id}/gears/MLG-L/fatigue", headers=tenant.headers
     ).raise_for_status()
@@ -186,6 +189,33 @@ def test_fatigue_views_carry_the_band_and_its_coverage(fleet: Fleet, client, ten
     assert off["fatigue"]["band"] is None
     detail = client.get(f"/v1/flights/{flight_id}", headers=tenant.headers).raise_for_status().json()
     assert detail["processing"]["landings"][0]["gears"][0]["band"] is None
+
+
+def test_the_whole_life_band_adds_the_imputed_damage_of_the_cycles_without_data(fleet: Fleet, client, tenant) -> None:
+    gear = fleet.component("S1", cycles_since_new_at_induction=20)
+    fleet.entry(gear, "install", T0 - timedelta(days=1), 0)
+    nominal, samples = [], []
+    for index in range(3):
+        nominal.append(1e-6 * (1 + index))
+        samples.append(add_band(fleet, fleet.landing(index), nominal[-1], seed=40 + index))
+    fleet.entry(gear, "remove", T0 + timedelta(hours=5), 10)  # 10 cycles on the log card, 3 with data
+    fleet.sync(gear)
+    refresh(fleet, gear)
+    body = client.get(f"/v1/components/{gear.id}/fatigue", headers=tenant.headers).raise_for_status().json()
+    fatigue = body["fatigue"]
+    band, coverage = fatigue["band"], fatigue["coverage"]
+    imputed = coverage["imputed_damage"]
+    assert coverage["landings_without_data"] + coverage["cycles_before_monitoring"] == 27 and imputed > 0
+    q = truth(nominal, samples)
+    whole_life = [fatigue["d_lg"] * k + imputed for k in q]
+    with_imputed = band["fatigue_index_with_imputed"]
+    assert [with_imputed[k] for k in ("p5", "p50", "p95")] == pytest.approx([3.0 * d for d in whole_life], rel=1e-12)
+    assert with_imputed["p50"] > band["fatigue_index"]["p50"]
+    rate = fatigue["damage_rate"]
+    low = remaining_flight_cycles(whole_life[2], 3 + 27, 3.0, rate).remaining_flight_cycles  # eq. 8 over 30 cycles
+    assert band["remaining_flight_cycles_with_imputed"]["p5"] == pytest.approx(low, rel=1e-12)
+    # the nominal whole-life figures lie inside the whole-life band
+    assert with_imputed["p5"] <= coverage["fatigue_index_with_imputed"] <= with_imputed["p95"]
 
 
 def test_a_component_without_band_rows_has_a_null_band(fleet: Fleet, client, tenant) -> None:

@@ -167,6 +167,9 @@ def test_fleet_gear_and_flight_pages_show_the_processed_data(client, tenant, pro
         band = served["fatigue"]["band"]
         assert f"{band['landings_covered']} / {band['landings_counted']} landings" in page.inner_text("body")
         assert page.locator("#card-fi-band").count() == 1
+        whole_life = band["fatigue_index_with_imputed"]  # the band over the whole life, imputed damage added
+        assert whole_life["p5"] > band["fatigue_index"]["p5"]
+        assert page.locator("#card-fi-imputed-band").count() == 1
         assert "5,000 before monitoring" in page.inner_text("body[data-view=gear]")
         screenshot(page, "gear")
 

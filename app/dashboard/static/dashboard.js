@@ -249,11 +249,16 @@ function imputed(f) {
   return Boolean(c && c.imputed_damage !== null && c.imputed_damage !== undefined && c.imputation);
 }
 
-/** Fatigue index and remaining flight cycles over the whole life (observed + imputed damage). */
-function wholeLifeCards(c) {
+/** Fatigue index and remaining flight cycles over the whole life (observed + imputed damage), with their
+ * Monte Carlo band where there is one. */
+function wholeLifeCards(c, band) {
+  const fi = band?.fatigue_index_with_imputed;
+  const cycles = band?.remaining_flight_cycles_with_imputed;
   return [
     card("FI incl. imputed", fmt(c.fatigue_index_with_imputed), "card-fi-imputed"),
     card("Remaining FC incl. imputed", fmtInt(c.remaining_flight_cycles_with_imputed)),
+    ...(fi ? [card("FI incl. imputed P5–P95", `${fmt(fi.p5)}–${fmt(fi.p95)}`, "card-fi-imputed-band")] : []),
+    ...(cycles ? [card("Remaining FC incl. imputed P5–P95", `${fmtInt(cycles.p5)}–${fmtInt(cycles.p95)}`)] : []),
   ];
 }
 
@@ -286,7 +291,7 @@ async function gearView(view, componentId) {
       card("Governing hot spot", f.governing_hot_spot ?? "–", "card-hot-spot"),
       card("Governing plane", f.governing_plane_deg === null || f.governing_plane_deg === undefined ? "–" : `${fmt(f.governing_plane_deg, 1)}°`),
       card("Damage rate d", fmt(f.damage_rate)),
-      ...(imputed(f) ? wholeLifeCards(f.coverage) : []),
+      ...(imputed(f) ? wholeLifeCards(f.coverage, f.band) : []),
       ...(f.band ? bandCards(f.band) : []),
     ),
     f.remaining_reason ? el("p", { class: "muted" }, f.remaining_reason) : null,

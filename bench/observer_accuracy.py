@@ -38,6 +38,7 @@ from multiprocessing import Pool  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
+from scipy.stats import beta  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -117,6 +118,8 @@ CONDITIONS: dict[str, tuple[float, str, bool, dict, dict, dict]] = {
     MC_CONDITION: (200.0, "none", False, {"monte_carlo": MC_SAMPLES}, {}, {"drawn": UNCERTAINTY.truth_parameters}),
 }
 METRICS = ("first_impact_peak", "record_peak", "nrms")
+#: two-sided confidence level of the interval stated with each band coverage
+COVERAGE_CONFIDENCE = 0.9
 
 
 def _truth_definition(change: dict):
@@ -375,10 +378,7 @@ def summarise(results: list[dict]) -> dict:
         if bands:
             entry["band"] = {
                 quantity: {
-                    "coverage": float(
-                        np.mean([b["gears"][p][quantity]["holds"] for b in bands for p in MAIN_GEAR_POSITIONS])
-                    ),
-                    "cases": len(bands) * len(MAIN_GEAR_POSITIONS),
+                    **coverage_interval([b["gears"][p][quantity]["holds"] for b in bands for p in MAIN_GEAR_POSITIONS]),
                     "width_median": float(
                         np.median([b["gears"][p][quantity]["width"] for b in bands for p in MAIN_GEAR_POSITIONS])
                     ),
@@ -398,6 +398,21 @@ def summarise(results: list[dict]) -> dict:
             )
         summary[name] = entry
     return summary
+
+
+def coverage_interval(holds: list[bool]) -> dict:
+    """Band coverage of ``holds`` (one bool per gear landing) with its exact binomial (Clopper-Pearson)
+    confidence interval at :data:`COVERAGE_CONFIDENCE`: the range of true coverages the count is consistent
+    with (94 of 104: 84-95 %, 188 of 208: 86-94 %). The two gears of one touchdown are counted as
+    independent cases; they are not quite (same parameter draw), so the interval is, if anything, too narrow."""
+    n, k = len(holds), int(sum(holds))
+    tail = (1.0 - COVERAGE_CONFIDENCE) / 2.0
+    return {
+        "coverage": k / n,
+        "cases": n,
+        "coverage_low": float(beta.ppf(tail, k, n - k + 1)) if k > 0 else 0.0,
+        "coverage_high": float(beta.ppf(1.0 - tail, k + 1, n - k)) if k < n else 1.0,
+    }
 
 
 def print_tables(summary: dict) -> None:
@@ -428,11 +443,16 @@ def print_tables(summary: dict) -> None:
             f"{entry['monte_carlo_failed_samples']} failed; CPU {entry['monte_carlo_cpu_s_median']:.2f} s per flight "
             f"= {entry['monte_carlo_cpu_ratio_median']:.1f} x one nominal observation (medians)"
         )
-        print(f"{'quantity':10s}{'coverage %':>12s}{'cases':>7s}{'width % med':>13s}{'|P50 err| % med':>17s}")
+        confidence = f"{100 * COVERAGE_CONFIDENCE:.0f} % CI"
+        print(
+            f"{'quantity':10s}{'coverage %':>12s}{confidence:>14s}{'cases':>7s}{'width % med':>13s}"
+            f"{'|P50 err| % med':>17s}"
+        )
         for quantity, b in entry["band"].items():
+            interval = f"{100 * b['coverage_low']:.1f}-{100 * b['coverage_high']:.1f}"
             print(
-                f"{quantity:10s}{100 * b['coverage']:12.1f}{b['cases']:7d}{100 * b['width_median']:13.2f}"
-                f"{100 * b['p50_error_median']:17.2f}"
+                f"{quantity:10s}{100 * b['coverage']:12.1f}{interval:>14s}{b['cases']:7d}"
+                f"{100 * b['width_median']:13.2f}{100 * b['p50_error_median']:17.2f}"
             )
 
 

@@ -1,6 +1,6 @@
 """Monte Carlo over parameter uncertainty: P5/P50/P95 bands of the observed loads (issue 9, beyond the paper).
 
-The uncertainty specification (``data/uncertainty_v2.json``, :func:`load_uncertainty_specification`) gives,
+The uncertainty specification (``data/uncertainty_v2_1.json``, :func:`load_uncertainty_specification`) gives,
 per parameter, the range of the true value's deviation from what the observer assumes: gear flexibility,
 strut gas temperature, spring and damping laws, tyre friction, stiffness and damping, accelerometer
 position, channel biases, gross weight and CG; and the observer's own structural error per load component
@@ -8,6 +8,7 @@ position, channel biases, gross weight and CG; and the observer's own structural
 a factor on each sample's observed loads (:meth:`ParameterSample.with_observer_error`). Version 1
 (``data/uncertainty_v1.json``) had only the parameters: its bands held the true Mz peak and damage in fewer
 than 90 % of the study's landings, the observer's own error being outside them (models/observer/README.md).
+Version 2.0 (``data/uncertainty_v2.json``) stated that error as measured on observer-1.4, 2.1 on observer-1.5.
 :func:`observe_uncertainty` observes a flight once with the
 nominal parameters and once per drawn :class:`ParameterSample`; the QAR channels are decoded and checked
 once and reused by every sample (per sample only the gear forces, the Pinocchio model for that mass/CG,
@@ -48,7 +49,9 @@ from models.observer.definition import DATA_DIR, AircraftDefinition
 from models.observer.observation import check_options, observe_channels
 from models.observer.result import GearLoads, ObservedLanding, ObservedLoads, ObserverError, ObserverOptions
 
-DEFAULT_UNCERTAINTY = DATA_DIR / "uncertainty_v2.json"
+#: the shipped specification (its coverage on the accuracy study: models/observer/README.md, "Coverage of the
+#: shipped specification")
+DEFAULT_UNCERTAINTY = DATA_DIR / "uncertainty_v2_1.json"
 FORMAT = "gearlife-observer-uncertainty"
 #: nominal coverage of a prediction band (P5 to P95)
 BAND_COVERAGE = 0.9
@@ -141,7 +144,7 @@ def uncertainty_specification_from_dict(document: dict[str, Any]) -> Uncertainty
 
 
 def load_uncertainty_specification(path: str | Path | None = None) -> UncertaintySpecification:
-    """Read a specification JSON (default: the shipped narrow-body's, ``data/uncertainty_v1.json``)."""
+    """Read a specification JSON (default: the shipped narrow-body's, :data:`DEFAULT_UNCERTAINTY`)."""
     path = Path(path or DEFAULT_UNCERTAINTY)
     try:
         document = json.loads(path.read_text())

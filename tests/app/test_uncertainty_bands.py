@@ -21,6 +21,7 @@ from app.processing.tables import ObservedLanding
 from app.uncertainty.service import band_config, refresh_component_bands
 from app.uncertainty.tables import ComponentBand, LandingBand
 from models.fatigue import remaining_flight_cycles
+from models.observer import load_uncertainty_specification
 from tests.app.test_processing_fatigue import T0, Fleet
 
 SAMPLES = 5  # a band of 5 is min, median and max: the truth below sorts and picks
@@ -34,6 +35,15 @@ def banded(reconfigure, settings):
 @pytest.fixture
 def fleet(banded, db_session, tenant) -> Fleet:
     return Fleet(db_session, tenant.operator_id, banded.resolved_storage_dir)
+
+
+def test_the_service_bands_draw_from_the_shipped_specification(banded):
+    """Without ``GEARLIFE_UNCERTAINTY_SPECIFICATION`` the bands draw from the library's default (the version whose
+    coverage models/observer/README.md reports, tests/models/observer/test_uncertainty.py) and name it."""
+    shipped = load_uncertainty_specification()
+    config = band_config(current_versions())
+    assert config is not None and config.specification_path is None
+    assert config.band_version.startswith(f"{shipped.name}-{shipped.version}+n{SAMPLES}+")
 
 
 FACTORS = np.array([0.7, 1.3, 0.95, 1.1, 0.85])  # per sample, common to every landing (common random numbers)

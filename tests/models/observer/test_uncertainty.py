@@ -8,6 +8,8 @@ error, the friction band holds it.
 from __future__ import annotations
 
 import dataclasses
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,6 +19,7 @@ from models.observer import ObserverError, ObserverOptions, load_aircraft_defini
 from models.observer.channels import read_channels
 from models.observer.result import GearLoads, ObservedLanding, ObservedLoads
 from models.observer.uncertainty import (
+    DEFAULT_UNCERTAINTY,
     LOAD_COMPONENTS,
     ParameterSample,
     band_coverage,
@@ -33,6 +36,27 @@ from models.synth.dataset import record_flight
 @pytest.fixture(scope="module")
 def spec():
     return load_uncertainty_specification()
+
+
+OBSERVER_README = Path(__file__).resolve().parents[3] / "models" / "observer" / "README.md"
+
+
+def test_the_shipped_specification_is_the_one_whose_coverage_is_reported(spec):
+    """The observer README reports the band coverage of one specification (version and file); the default that
+    ``observe_uncertainty``'s callers and the service (no ``GEARLIFE_UNCERTAINTY_SPECIFICATION``) load is it,
+    and the earlier versions stay as history with lower version numbers."""
+    reported = re.findall(
+        r"^### Coverage of the shipped specification \(version ([0-9.]+), `data/([a-z0-9_]+\.json)`",
+        OBSERVER_README.read_text(),
+        re.M,
+    )
+    assert reported == [(spec.version, DEFAULT_UNCERTAINTY.name)]
+    history = [
+        load_uncertainty_specification(DEFAULT_UNCERTAINTY.parent / f)
+        for f in ("uncertainty_v1.json", "uncertainty_v2.json")
+    ]
+    assert [h.version for h in history] == ["1.0", "2.0"]
+    assert all(tuple(map(int, h.version.split("."))) < tuple(map(int, spec.version.split("."))) for h in history)
 
 
 def test_specification_lists_every_parameter_of_issue_9(spec):

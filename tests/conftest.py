@@ -254,3 +254,34 @@ def tenant(tenant_factory: Callable[..., Tenant]) -> Tenant:
 def other_tenant(tenant_factory: Callable[..., Tenant]) -> Tenant:
     """A second, unrelated operator whose key has every scope."""
     return tenant_factory()
+
+
+# ---------------------------------------------------------------- compiled kernels
+
+
+@pytest.fixture(scope="session")
+def compiled_kernels() -> None:
+    """The library's numba kernels compiled into their disk cache once, in this process, before a worker process
+    starts: a worker would otherwise compile them inside its first job (about a minute on a cold cache at the
+    machine's load, more than a test waits for a flight), and two workers would compile them at once. Observes
+    one synthetic touchdown and counts its damage: the kernels and signatures a flight job runs."""
+    from models.fatigue import FatigueModel, HotSpotSet
+    from models.gear import load_gear_definition, simulate_touchdown
+    from models.observer import ObserverOptions, load_aircraft_definition, observe
+    from models.synth import draw_scenarios, load_sensor_suite
+    from models.synth.dataset import record_flight
+
+    definition = load_gear_definition()
+    scenario = draw_scenarios(1, seed=11)[0]
+    flight, _ = record_flight(
+        simulate_touchdown(scenario, definition),
+        scenario,
+        load_sensor_suite(),
+        definition.cg_from_datum(0.25),
+        rate=50.0,
+    )
+    loads = observe(
+        flight, load_aircraft_definition(), ObserverOptions(ambient_temperature=scenario.ambient_temperature)
+    )
+    model = FatigueModel(HotSpotSet.load())
+    model.flight(model.new_state(), next(iter(loads.landings[0].gears.values())).axle_load)

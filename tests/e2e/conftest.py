@@ -69,7 +69,7 @@ def dispatch_to_test_broker(settings: Settings) -> Iterator[None]:
 
 
 @pytest.fixture
-def start_worker(settings: Settings, tmp_path: Path) -> Iterator[Callable[[], WorkerProcess]]:
+def start_worker(settings: Settings, tmp_path: Path, compiled_kernels: None) -> Iterator[Callable[[], WorkerProcess]]:
     """``start_worker()`` runs a worker with this test's configuration and waits until it is ready."""
     started: list[WorkerProcess] = []
 

@@ -98,9 +98,12 @@ class PagedQuery:
     page: Select[*tuple[Any, ...]]
 
     @classmethod
-    def of(cls, statement: Select[*tuple[Any, ...]]) -> PagedQuery:
+    def of(cls, statement: Select[*tuple[Any, ...]], counted: Select[*tuple[Any, ...]] | None = None) -> PagedQuery:
+        """The pages of ``statement``; its total counts the rows of ``counted`` (a cheaper select of as many rows
+        under the same bind parameters; default: ``statement`` itself)."""
+        counted = statement if counted is None else counted
         return cls(
-            select(func.count()).select_from(statement.order_by(None).subquery()),
+            select(func.count()).select_from(counted.order_by(None).subquery()),
             statement.limit(bindparam("limit")).offset(bindparam("offset")),
         )
 

@@ -467,6 +467,24 @@ GEAR_FILTERS = {
 }
 
 
+#: the :data:`GEAR_FILTERS` that read the fatigue rows (the others read the aircraft and position alone)
+FATIGUE_FILTERS = frozenset({"governing_limit"})
+
+
+def gear_positions(filters: frozenset[str]) -> Select[int]:
+    """The operator's (``:operator_id``) gear positions, filtered by the ``filters`` that are not
+    :data:`FATIGUE_FILTERS`: the rows :func:`gear_query` adds the fitted component and its fatigue to (outer joins on
+    unique keys, one row each)."""
+    stmt = (
+        select(GearPosition.id)
+        .join(Aircraft, GearPosition.aircraft_id == Aircraft.id)
+        .where(Aircraft.operator_id == bindparam("operator_id"))
+    )
+    for name in sorted(filters - FATIGUE_FILTERS):
+        stmt = stmt.where(GEAR_FILTERS[name] == bindparam(name))
+    return stmt
+
+
 @lru_cache(maxsize=256)
 def gear_query(
     filters: frozenset[str] = frozenset(),
@@ -486,19 +504,18 @@ def gear_query(
     positions = select(GearPosition.id).where(GearPosition.aircraft_id.in_(aircraft))
     fitted = fitted_positions(positions if "aircraft_id" in filters else None).subquery()
     stmt = with_fatigue(
-        select(
+        gear_positions(filters)
+        .with_only_columns(
             GearPosition.position,
             Aircraft.id.label("aircraft_id"),
             Aircraft.registration,
             Aircraft.aircraft_type,
             Component.id.label("component_id"),
         )
-        .join(Aircraft, GearPosition.aircraft_id == Aircraft.id)
         .outerjoin(fitted, fitted.c.gear_position_id == GearPosition.id)
         .outerjoin(Component, Component.id == fitted.c.component_id)
-        .where(Aircraft.operator_id == bindparam("operator_id"))
     )
-    for name in sorted(filters):
+    for name in sorted(filters & FATIGUE_FILTERS):
         stmt = stmt.where(GEAR_FILTERS[name] == bindparam(name))
     if min_fatigue_index:
         stmt = stmt.where(FatigueResult.fatigue_index >= bindparam("min_fatigue_index", type_=Float))
@@ -522,10 +539,12 @@ def gear_query(
 def gear_page_query(
     filters: frozenset[str], *, min_fatigue_index: bool, status: GearStatus | None, sort: SortKey, descending: bool
 ) -> PagedQuery:
-    """The fleet page of :func:`gear_query` of that shape, built once."""
-    return PagedQuery.of(
-        gear_query(filters, min_fatigue_index=min_fatigue_index, status=status, sort=sort, descending=descending)
-    )
+    """The fleet page of :func:`gear_query` of that shape, built once; without a filter on the fatigue rows its total
+    counts the :func:`gear_positions` alone (counting with the fitted-component window and the fatigue joins took
+    as long as reading the page)."""
+    page = gear_query(filters, min_fatigue_index=min_fatigue_index, status=status, sort=sort, descending=descending)
+    on_fatigue = min_fatigue_index or status is not None or bool(filters & FATIGUE_FILTERS)
+    return PagedQuery.of(page, None if on_fatigue else gear_positions(filters))
 
 
 def gear_of(row: RowMapping) -> dict[str, Any]:

@@ -65,6 +65,13 @@ def check_views(client, tenant, session, fleet: Fleet, fitted_id: int, removed_i
     assert paged.headers["Link"] == '</v1/fleet/gears?status=no_data&limit=1&offset=1>; rel="next"'
     last = client.get(paged.json()["next"], headers=tenant.headers).json()
     assert [g["position"] for g in last["items"]] == ["MLG-R"] and last["next"] is None
+    # totals counted without the fatigue rows (no filter on them) and with them agree
+    by_aircraft = client.get(f"/v1/fleet/gears?aircraft_id={fleet.aircraft.id}&limit=2", headers=tenant.headers)
+    assert [g["position"] for g in by_aircraft.json()["items"]] == ["MLG-L", "NLG"]
+    assert by_aircraft.json()["total"] == 3 and "Link" in by_aircraft.headers
+    limit = gear["fatigue"]["governing_limit"]
+    for query, total in (("position=NLG", 1), ("registration=D-AGLZ", 0), (f"governing_limit={limit}", 1)):
+        assert client.get(f"/v1/fleet/gears?{query}", headers=tenant.headers).json()["total"] == total, query
 
     history = read(client, tenant, f"/v1/components/{fitted_id}/fatigue/history?limit=2", Page[FatigueHistoryPoint])
     rows = session.scalars(

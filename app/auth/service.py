@@ -195,5 +195,6 @@ def rotate_api_key(
         old.expires_at = min(old.expires_at, now + grace) if old.expires_at else now + grace
     else:
         old.revoked_at = now
-    recent_keys.forget(old.key_hash)
-    return create_api_key(session, operator_id, old.scopes, old.label, expires_at)
+    rotated = create_api_key(session, operator_id, old.scopes, old.label, expires_at)  # commits the old key's end
+    recent_keys.forget(old.key_hash)  # after the commit: a look-up before it read the old key as it was
+    return rotated

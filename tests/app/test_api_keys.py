@@ -126,3 +126,30 @@ def test_a_request_sent_after_a_revocation_does_not_join_an_older_look_up_of_the
     first.join(10)
     second.join(10)
     assert answers[0].status_code == 401 and answers[0].headers["content-type"] == "application/problem+json"
+
+
+def test_a_key_rotated_without_grace_is_refused_at_once_though_looked_up_while_rotating(
+    client, tenant, monkeypatch
+) -> None:
+    """A look-up of the old key that runs between the rotation's forget and its commit reads the key as still
+    active: the rotation must forget it after committing, or this process accepts the revoked key for up to
+    ``PRINCIPAL_CACHE``."""
+    import threading
+
+    from app.auth import service
+
+    key_id = client.get("/v1/api-keys", headers=tenant.headers).json()["items"][0]["id"]
+    create_api_key = service.create_api_key
+
+    def create_while_a_request_looks_the_old_key_up(session, *args, **kwargs):
+        service.recent_keys.forget(service.hash_key(tenant.key))  # not remembered: the look-up reads the database
+        looked_up = threading.Thread(target=service.principal_for, args=(tenant.key,))
+        looked_up.start()  # another request's look-up, in a connection of its own: the revocation is not committed
+        looked_up.join(10)
+        return create_api_key(session, *args, **kwargs)
+
+    monkeypatch.setattr(service, "create_api_key", create_while_a_request_looks_the_old_key_up)
+    with service.get_sessionmaker()() as session:
+        service.rotate_api_key(session, tenant.operator_id, key_id)
+    refused = client.get("/v1/aircraft", headers=tenant.headers)
+    assert refused.status_code == 401 and refused.headers["content-type"] == "application/problem+json"

@@ -21,6 +21,9 @@ import httpx
 JOURNAL = ".gearlife-upload.jsonl"
 #: recorder file suffixes uploaded by default (the API detects the format from the content)
 QAR_PATTERNS = ("*.h5", "*.hdf5", "*.h5.gz", "*.hdf5.gz", "*.csv", "*.csv.gz", "*.parquet")
+#: files ``gearlife synth`` writes beside its QAR files that are not flight data (the simulator's truth,
+#: ``models.synth.dataset``): a folder it made is uploaded as it is
+NOT_FLIGHT_DATA = ("*.truth.h5",)
 RETRY_STATUS = frozenset({429, 500, 502, 503, 504})
 MAX_RETRY_AFTER_S = 60.0
 
@@ -49,9 +52,10 @@ def sha256_of(path: Path, chunk: int = 1 << 20) -> str:
 
 
 def qar_files(directory: Path, patterns: tuple[str, ...] = QAR_PATTERNS) -> list[Path]:
-    """Regular, non-hidden files of ``directory`` matching any of ``patterns``, sorted by name."""
+    """Regular, non-hidden files of ``directory`` matching any of ``patterns`` (not :data:`NOT_FLIGHT_DATA`),
+    sorted by name."""
     found = {p for pattern in patterns for p in directory.glob(pattern) if p.is_file() and not p.name.startswith(".")}
-    return sorted(found)
+    return sorted(p for p in found if not any(p.match(skipped) for skipped in NOT_FLIGHT_DATA))
 
 
 class Journal:

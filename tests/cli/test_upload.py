@@ -40,6 +40,7 @@ def test_upload_reports_each_file_exits_non_zero_on_rejection_and_resumes(
     shutil.copy(first, folder / "flight-1-again.h5")  # same content under another name: skipped by its hash
     (folder / "broken.csv").write_text("this is not a QAR file\n")
     (folder / "notes.txt").write_text("not a recorder file: never sent\n")
+    (folder / "D-AGLA-00000.truth.h5").write_bytes(b"\x89HDF\r\n")  # gearlife synth's truth: never sent
     aircraft_id = client.get("/v1/aircraft", headers=tenant.headers).json()["items"][0]["id"]
     assert upload(client, tenant, aircraft_id, second).status_code == 202  # the API has it already
     runner = CliRunner()
@@ -52,7 +53,7 @@ def test_upload_reports_each_file_exits_non_zero_on_rejection_and_resumes(
     assert lines[first.name].startswith("skipped")
     assert lines[second.name].startswith("duplicate")
     assert lines["broken.csv"].startswith("rejected") and "(4" in lines["broken.csv"]  # status and the API's reason
-    assert "notes.txt" not in result.output
+    assert "notes.txt" not in result.output and "truth" not in result.output
     assert "1 accepted, 1 duplicate, 1 skipped, 1 rejected, 0 failed of 4 files" in result.output
     assert flights_total(client, tenant) == 2
 

@@ -232,9 +232,10 @@ def _effective(stmt: Select[*Ts]) -> Select[*Ts]:
     return stmt.where(LogCardEntry.id.not_in(superseding))
 
 
-def _lock(session: Session, table: type[Aircraft] | type[Component], ids: Iterable[int]) -> None:
+def lock_rows(session: Session, table: type[Aircraft] | type[Component], ids: Iterable[int]) -> None:
     """Serialise writers: a no-op UPDATE takes the row lock (PostgreSQL) or the write lock (SQLite)
-    before anything is read, in id order so concurrent writers cannot deadlock."""
+    before anything is read, in id order so concurrent writers cannot deadlock. Aircraft before components
+    (a flight's record locks its aircraft, then the components it counts landings on)."""
     for id_ in sorted(set(ids)):
         session.execute(update(table).where(table.id == id_).values(id=table.id))
 
@@ -276,8 +277,8 @@ def add_log_card_entry(
     if data.supersedes_id is not None and (replaced is None or replaced.component_id != component.id):
         raise not_found(f"log-card entry of component {component.id}", data.supersedes_id)
 
-    _lock(session, Component, [component.id])
-    _lock(session, Aircraft, [aircraft.id] + ([replaced.aircraft_id] if replaced is not None else []))
+    lock_rows(session, Aircraft, [aircraft.id] + ([replaced.aircraft_id] if replaced is not None else []))
+    lock_rows(session, Component, [component.id])
     if replaced is not None and session.scalar(
         select(LogCardEntry.id).where(LogCardEntry.supersedes_id == replaced.id)
     ):

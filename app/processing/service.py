@@ -23,8 +23,8 @@ from app.config import get_settings
 from app.db import rows_matched, utcnow
 from app.fatigue.service import refresh_read_summaries
 from app.fatigue.tables import DamageContribution
-from app.fleet.service import installation_in_force
-from app.fleet.tables import Component, GearPosition, LogCardEntry
+from app.fleet.service import installation_in_force, lock_rows
+from app.fleet.tables import Aircraft, Component, GearPosition, LogCardEntry
 from app.flights.service import get_flight, read_limits
 from app.flights.tables import Flight, FlightFile
 from app.mappings.service import operator_mapping
@@ -136,6 +136,9 @@ def record_flight(session: Session, claim: Claim, outcome: FlightOutcome) -> Non
     landings = list(
         session.scalars(select(ObservedLanding).where(ObservedLanding.observation_id == observation.id)).all()
     )
+    # the log card is read under the aircraft's row lock, which a log-card entry takes: an entry committed after
+    # this read (and the recompute it queues) would not see this flight's landings, nor this sync the entry
+    lock_rows(session, Aircraft, [flight.aircraft_id])
     sync(session, components_of_landings(session, flight.aircraft_id, landings), versions)
     if landings and band_config(versions) is not None:  # published once this commits (worker.tasks)
         queue_job_of_flight(session, flight.id, UNCERTAINTY_BAND)

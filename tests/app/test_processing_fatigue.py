@@ -107,8 +107,13 @@ class Fleet:
 
     def landing(self, index: int) -> ObservedLanding:
         """Landing ``index`` (touchdown T0 + index hours), stored as the observer stage would."""
+        landing = self.observe(self.session, self.flight(index), index)
+        self.session.commit()
+        return landing
+
+    def observe(self, session, flight: Flight, index: int) -> ObservedLanding:
+        """The observation of ``flight`` with landing ``index``, added to ``session`` (flushed, not committed)."""
         versions = current_versions()
-        flight = self.flight(index)
         observation = FlightObservation(
             flight_id=flight.id,
             observer_version=versions.observer_version,
@@ -116,8 +121,8 @@ class Fleet:
             channels_used=[],
             quality={},
         )
-        self.session.add(observation)
-        self.session.flush()
+        session.add(observation)
+        session.flush()
         landing = ObservedLanding(
             observation_id=observation.id,
             flight_id=flight.id,
@@ -132,11 +137,11 @@ class Fleet:
             hard_landing=False,
             hard_landing_checks=[],
         )
-        self.session.add(landing)
-        self.session.flush()
+        session.add(landing)
+        session.flush()
         loads = touchdown_loads(index)
         path, digest = save_loads(self.storage_dir, self.operator_id, loads)
-        self.session.add(
+        session.add(
             ObservedGearLoads(
                 landing_id=landing.id,
                 position="MLG-L",
@@ -147,7 +152,7 @@ class Fleet:
                 time_path=save_loads(self.storage_dir, self.operator_id, 1.85 + TOUCHDOWN_TIMES)[0],
             )
         )
-        self.session.commit()
+        session.flush()
         self.loads[landing.id] = loads
         return landing
 
@@ -469,3 +474,84 @@ def test_every_landing_of_a_file_is_a_flight_cycle_with_its_hard_landing_checks(
     assert fleet.sync(gear).flight_cycles == 3  # one flight cycle per landing
     _, _, truth = offline([fleet.loads[first.id], *loads])
     assert stored(db_session, gear)[1].d_lg == pytest.approx(truth.gear_damage, rel=1e-12)
+
+
+def test_a_swap_committed_while_a_flight_is_recorded_moves_its_landing_to_the_new_component(
+    fleet: Fleet, db_session, monkeypatch
+) -> None:
+    """The worker reads which component was fitted at a landing's touchdown in the transaction that counts the
+    landing. A swap committed meanwhile, with the recomputes it queues run at once (before the flight's commit),
+    must not leave the landing counted on neither component (on PostgreSQL the flight's record and the log-card
+    writer serialise on the aircraft's row lock; SQLite serialises every writer anyway)."""
+    import threading
+
+    from app.db import get_sessionmaker
+    from app.fleet.schemas import LogCardEntryCreate
+    from app.fleet.service import add_log_card_entry
+    from app.processing import service
+    from app.processing.jobs import Claim
+    from app.processing.observation import FlightOutcome
+    from models.flight_data.summary import FlightSummary
+
+    old, new = fleet.component("S1"), fleet.component("S2")
+    fleet.entry(old, "install", T0 - timedelta(days=1), 0)
+    first = fleet.landing(0)
+    fleet.sync(old)
+    flight = fleet.flight(1)
+    db_session.commit()
+    read, release = threading.Event(), threading.Event()
+    components_of_landings = service.components_of_landings
+
+    def components_then_hold(session, aircraft_id, landings):
+        components = components_of_landings(session, aircraft_id, landings)
+        read.set()
+        release.wait(30)
+        return components
+
+    def record_observation(session, flight_id, *_args):  # as the observer stage would: the landing at T0 + 1 h
+        return session.get_one(
+            FlightObservation, fleet.observe(session, session.get_one(Flight, flight_id), 1).observation_id
+        )
+
+    monkeypatch.setattr(service, "components_of_landings", components_then_hold)
+    monkeypatch.setattr(service, "record_observation", record_observation)
+    summary = FlightSummary([], {}, 10.0, T0 + timedelta(hours=1), {}, [])
+    claim = Claim(job_id=0, flight_id=flight.id, component_id=None, operator_id=fleet.operator_id, attempt=1)
+    errors: list[BaseException] = []
+
+    def record() -> None:  # the worker's record of the flight
+        try:
+            with get_sessionmaker()() as session:
+                service.record_flight(session, claim, FlightOutcome(summary, observation=object()))
+                session.commit()
+        except BaseException as exc:  # reported below
+            errors.append(exc)
+
+    def swap() -> None:  # the API's two log-card entries, then the recompute jobs they queue
+        try:
+            with get_sessionmaker()() as session:
+                at = T0 + timedelta(minutes=30)
+                for component, event in ((old, "remove"), (new, "install")):
+                    data = LogCardEntryCreate(
+                        event=event, aircraft_id=fleet.aircraft.id, position="MLG-L", performed_at=at, aircraft_cycles=1
+                    )
+                    add_log_card_entry(session, fleet.operator_id, component.id, data)
+                service.sync(session, {old.id, new.id}, current_versions())
+                session.commit()
+        except BaseException as exc:  # reported below
+            errors.append(exc)
+
+    recording = threading.Thread(target=record)
+    recording.start()
+    assert read.wait(60)
+    swapping = threading.Thread(target=swap)
+    swapping.start()
+    swapping.join(5)  # unserialised, the swap and its recomputes commit here, before the flight's record does
+    release.set()
+    recording.join(120)
+    swapping.join(120)
+    assert errors == []
+    db_session.expire_all()
+    second = db_session.scalars(select(ObservedLanding.id).where(ObservedLanding.flight_id == flight.id)).one()
+    counted = dict(db_session.execute(select(DamageContribution.landing_id, DamageContribution.component_id)).all())
+    assert counted == {first.id: old.id, second: new.id}

@@ -203,3 +203,42 @@ def test_backgrounded_dev_serve_stops_on_sigint(settings: Settings, monkeypatch)
     assert serve.returncode == 0, output
     assert not [pid for pid in tree if alive(pid)], output
     assert (settings.data_dir / "demo-api-key").stat().st_mode & 0o777 == 0o600
+
+
+def test_a_child_that_keeps_dying_is_restarted_after_1_s_doubling_to_30_s_reset_after_a_minute(monkeypatch) -> None:
+    """The README's restart schedule, on :class:`app.cli.serve.Supervised` with a scripted child and clock."""
+    from app.cli import serve
+
+    class Child:
+        def __init__(self) -> None:
+            self.returncode: int | None = None
+
+        def poll(self) -> int | None:
+            return self.returncode
+
+    children: list[Child] = []
+
+    def start() -> Child:
+        children.append(Child())
+        return children[-1]
+
+    now = [1000.0]
+    monkeypatch.setattr(serve.time, "monotonic", lambda: now[0])
+    monkeypatch.setattr(serve, "kill_group", lambda process: None)
+    supervised = serve.Supervised("worker", start)
+    supervised.start()
+
+    def crash_and_restart() -> float:
+        """Let the child die at once; the delay until it is started again, s."""
+        children[-1].returncode = 1
+        supervised.check(now[0])
+        died_at, started = now[0], len(children)
+        while len(children) == started:
+            now[0] += 0.25
+            supervised.check(now[0])
+        return now[0] - died_at
+
+    assert [crash_and_restart() for _ in range(7)] == [1.0, 2.0, 4.0, 8.0, 16.0, 30.0, 30.0]
+    now[0] += serve.STABLE_AFTER_S  # a minute of running resets the backoff
+    supervised.check(now[0])
+    assert crash_and_restart() == 1.0

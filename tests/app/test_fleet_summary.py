@@ -140,3 +140,54 @@ def test_a_strut_past_its_certified_life_is_exceeded_before_any_landing_is_count
     exceeded = fleet_page(client, tenant, status="exceeded")["items"]
     assert [g["component_id"] for g in exceeded] == [strut.id]
     assert strut.id not in [g["component_id"] for g in fleet_page(client, tenant, status="no_data")["items"]]
+
+
+@pytest.fixture
+def three_gears(client, tenant, settings, db_session):
+    """Three aircraft of two types, each with an MLG-L strut: (registration, inducted at, life limit, landings by
+    their load seeds) such that the sort keys order them differently: D-AGLA (0, 10**9, two heavy landings: the
+    highest FI, its fatigue life governs), D-AGLB (5000, 5010, four light ones: certified life nearly spent),
+    D-AGLC (100, 10**8, one light one)."""
+    for n, (registration, inducted, limit, seeds) in enumerate(
+        (("D-AGLA", 0, 10**9, (4, 10)), ("D-AGLB", 5000, 5010, (3, 11, 25, 32)), ("D-AGLC", 100, 10**8, (34,)))
+    ):
+        fleet = Fleet(db_session, tenant.operator_id, settings.resolved_storage_dir, registration)
+        fleet.aircraft.aircraft_type = "A321" if registration == "D-AGLC" else "A320"
+        gear = fleet.component(f"S{n}", cycles_since_new_at_induction=inducted, life_limit_cycles=limit)
+        fleet.entry(gear, "install", T0 - timedelta(days=1), 0)
+        for seed in seeds:
+            fleet.landing(seed)
+        fleet.sync(gear)
+
+
+@pytest.mark.parametrize(
+    "sort",
+    ["fatigue_index", "remaining_cycles", "remaining_flight_cycles", "certified_life_remaining", "flight_cycles"],
+)
+def test_the_fleet_sorts_by_each_figure_both_ways_with_empty_positions_last(client, tenant, three_gears, sort) -> None:
+    for order in ("asc", "desc"):
+        items = fleet_page(client, tenant, sort=sort, order=order, limit=200)["items"]
+        assert len(items) == 9  # three positions of three aircraft
+        values = [None if g["fatigue"] is None else g["fatigue"][sort] for g in items]
+        assert values[3:] == [None] * 6, values  # NLG and MLG-R are empty: nulls last
+        assert values[:3] == sorted(values[:3], reverse=order == "desc"), (order, values)
+        assert len(set(values[:3])) == 3
+
+
+def test_the_fleet_is_filtered_by_type_governing_limit_and_fatigue_index(client, tenant, three_gears) -> None:
+    def registrations(**params) -> list[str]:
+        items = fleet_page(client, tenant, position="MLG-L", sort="registration", order="asc", **params)["items"]
+        return [g["registration"] for g in items]
+
+    assert registrations(aircraft_type="A321") == ["D-AGLC"]
+    assert registrations(aircraft_type="A320") == ["D-AGLA", "D-AGLB"]
+    every = fleet_page(client, tenant, position="MLG-L", limit=200)["items"]
+    by_limit = {g["registration"]: g["fatigue"]["governing_limit"] for g in every}
+    for limit in ("fatigue", "certified_life"):
+        assert registrations(governing_limit=limit) == sorted(r for r, v in by_limit.items() if v == limit)
+    assert (by_limit["D-AGLA"], by_limit["D-AGLB"]) == ("fatigue", "certified_life")
+    indices = sorted(g["fatigue"]["fatigue_index"] for g in every)
+    assert registrations(min_fatigue_index=indices[1]) == sorted(
+        g["registration"] for g in every if g["fatigue"]["fatigue_index"] >= indices[1]
+    )
+    assert len(registrations(min_fatigue_index=indices[1])) == 2

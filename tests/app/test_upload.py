@@ -7,6 +7,7 @@ import hashlib
 import json
 import threading
 import tracemalloc
+from datetime import timedelta
 from pathlib import Path
 
 import numpy as np
@@ -513,3 +514,27 @@ def test_fdm_export_csv_and_parquet_are_accepted(client, tenant, aircraft_id, tm
     assert response.status_code == 202, response.text
     status = client.get(response.json()["status_url"], headers=tenant.headers).json()
     assert status["file"]["detected_format"] == "parquet"
+
+
+@pytest.mark.parametrize("ahead", [timedelta(minutes=1), timedelta(minutes=10)])
+def test_a_recording_starting_more_than_the_clock_skew_in_the_future_is_422(
+    client, tenant, aircraft_id, db_session, settings, tmp_path, ahead
+):
+    """The README's upload errors: a recording that starts more than 5 minutes ahead of the server's clock is 422
+    (a recorder clock set wrong), one within the skew is accepted."""
+    from app.db import utcnow
+    from app.fleet.schemas import CLOCK_SKEW
+    from app.flights.tables import FlightFile
+
+    flight = qar_flight(2)
+    flight.attributes["start_timestamp"] = (utcnow() + ahead).timestamp()
+    path = tmp_path / "ahead.h5"
+    write_hdf5(flight, path)
+    response = upload(client, tenant, aircraft_id, path.read_bytes(), path.name, "application/x-hdf5")
+    if ahead > CLOCK_SKEW:
+        assert response.status_code == 422, response.text
+        assert response.headers["content-type"] == "application/problem+json"
+        assert "starts in the future" in response.json()["detail"]
+        assert count(db_session, FlightFile) == 0 and staging_leftovers(settings) == []
+    else:
+        assert response.status_code == 202, response.text

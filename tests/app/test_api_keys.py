@@ -50,11 +50,14 @@ def test_key_management_needs_the_admin_scope(client, tenant_factory) -> None:
     assert client.post("/v1/api-keys", json={"scopes": ["admin"]}, headers=reader.headers).status_code == 403
 
 
-def test_a_burst_of_requests_looks_the_key_up_once(client, tenant) -> None:
+def test_a_burst_of_requests_looks_the_key_up_once(client, tenant, monkeypatch) -> None:
     from sqlalchemy import event
 
+    from app.auth import service
     from app.db import get_engine
 
+    # remembered longer than the burst takes on a loaded machine (five requests can outlast the 2 s there)
+    monkeypatch.setattr(service, "PRINCIPAL_CACHE", timedelta(minutes=1))
     statements: list[str] = []
     event.listen(get_engine(), "before_cursor_execute", lambda _c, _cur, sql, *_: statements.append(sql))
     assert all(client.get("/v1/aircraft", headers=tenant.headers).status_code == 200 for _ in range(5))

@@ -141,9 +141,12 @@ def add_log_card_entry(
 ) -> LogCardEntryRead:
     """Append an install or remove event; with ``supersedes_id`` it corrects an earlier entry.
 
-    The fatigue of every component whose landings the entry may move is recomputed (a job each).
+    The fatigue of every component whose landings the entry may move is recomputed (a job each, committed with
+    the entry: never one without the other).
     """
-    entry = service.add_log_card_entry(session, principal.operator_id, component_id, data, principal.key_id)
+    entry = service.add_log_card_entry(
+        session, principal.operator_id, component_id, data, principal.key_id, commit=False
+    )
     recompute_after_log_card_entry(session, principal.operator_id, entry)
     response.headers["Location"] = f"/v1/log-card-entries/{entry.id}"
     return LogCardEntryRead.model_validate(entry)

@@ -38,10 +38,13 @@ from models.flight_data.attributes import same_registration
 Ts = TypeVarTuple("Ts")
 
 
-def _commit_unique(session: Session, conflict: str) -> None:
-    """Commit; a unique-constraint violation becomes a 409 problem with ``conflict`` as detail."""
+def _commit_unique(session: Session, conflict: str, commit: bool = True) -> None:
+    """Commit (or only flush); a unique-constraint violation becomes a 409 problem with ``conflict`` as detail."""
     try:
-        session.commit()
+        if commit:
+            session.commit()
+        else:
+            session.flush()
     except IntegrityError:
         session.rollback()
         raise Problem(409, "Conflict", conflict, "conflict") from None
@@ -265,8 +268,10 @@ def add_log_card_entry(
     component_id: int,
     data: LogCardEntryCreate,
     recorded_by_key_id: int | None = None,
+    commit: bool = True,
 ) -> LogCardEntry:
-    """Append an install/remove entry (or a correction superseding one) after checking every rule.
+    """Append an install/remove entry (or a correction superseding one) after checking every rule; committed,
+    or with ``commit`` False only flushed (the caller commits it with the work it queues, under the locks taken).
 
     Rule violations are 409 ``log-card-conflict`` problems; unknown references are 404.
     """
@@ -304,7 +309,7 @@ def add_log_card_entry(
         session.rollback()
         raise Problem(409, "Log-card conflict", str(exc), "log-card-conflict") from None
     session.add(entry)
-    _commit_unique(session, f"entry {data.supersedes_id} is already superseded")
+    _commit_unique(session, f"entry {data.supersedes_id} is already superseded", commit)
     return entry
 
 

@@ -378,7 +378,8 @@ def recompute(
 
 
 def recompute_after_log_card_entry(session: Session, operator_id: int, entry: LogCardEntry) -> list[int]:
-    """Queue (committed) and publish a recompute job for each component the entry may re-attribute landings of."""
+    """Queue and publish a recompute job for each component the entry may re-attribute landings of; the commit
+    also commits the entry if the caller has not yet (so an entry never stands without its recomputes)."""
     jobs = [queue_recompute(session, operator_id, c) for c in sorted(components_affected_by_entry(session, entry))]
     session.commit()
     for job in jobs:

@@ -78,3 +78,35 @@ def test_fleet_summary_lists_every_gear_sorted_with_empty_positions_last(client,
     assert [g["position"] for g in only.json()["items"]] == ["MLG-L"]
     gear_view = client.get(f"/v1/aircraft/{fleet.aircraft.id}/gears/MLG-R/fatigue", headers=tenant.headers).json()
     assert gear_view["component_id"] is None and gear_view["fatigue"] is None
+
+
+def test_a_log_card_entry_is_committed_with_its_recompute_jobs_or_not_at_all(
+    client, tenant, settings, db_session, monkeypatch
+) -> None:
+    """The entry and the recomputes it needs are one transaction: if queueing them fails (the process dies, the
+    database errs), no entry stands without them (the component's fatigue would keep the old attribution)."""
+    from app.fleet.tables import LogCardEntry
+    from app.processing import service
+
+    fleet = Fleet(db_session, tenant.operator_id, settings.resolved_storage_dir)
+    gear = fleet.component("S1")
+    entry = {
+        "event": "install",
+        "aircraft_id": fleet.aircraft.id,
+        "position": "MLG-L",
+        "performed_at": (T0 - timedelta(days=1)).isoformat(),
+        "aircraft_cycles": 0,
+    }
+
+    def fail(*_args):
+        raise RuntimeError("queueing failed")
+
+    queue_recompute = service.queue_recompute
+    monkeypatch.setattr(service, "queue_recompute", fail)
+    failed = client.post(f"/v1/components/{gear.id}/log-card", json=entry, headers=tenant.headers)
+    assert failed.status_code == 500 and failed.headers["content-type"] == "application/problem+json"
+    db_session.expire_all()
+    assert db_session.scalars(select(LogCardEntry)).all() == [] and recompute_jobs(db_session) == []
+    monkeypatch.setattr(service, "queue_recompute", queue_recompute)
+    client.post(f"/v1/components/{gear.id}/log-card", json=entry, headers=tenant.headers).raise_for_status()
+    assert len(recompute_jobs(db_session)) == 1 and len(db_session.scalars(select(LogCardEntry)).all()) == 1

@@ -28,7 +28,7 @@ from sqlalchemy.orm import Session
 
 from app.fatigue.tables import ComponentFatigueState, DamageContribution, FatigueResult
 from app.fleet.log_card import Stint
-from app.fleet.service import component_cycles, component_stints
+from app.fleet.service import component_cycles, component_stints, lock_rows
 from app.fleet.tables import Component, LogCardEntry
 from app.flights.tables import Flight, FlightFile
 from app.processing.engine import Versions, fatigue_model, read_loads
@@ -80,8 +80,7 @@ class SyncOutcome:
 
 def lock_components(session: Session, component_ids: list[int]) -> None:
     """Row-lock the components (PostgreSQL) or take the write lock (SQLite), in id order (no deadlock)."""
-    for component_id in sorted(set(component_ids)):
-        session.execute(update(Component).where(Component.id == component_id).values(id=Component.id))
+    lock_rows(session, Component, component_ids)
 
 
 def attributed_landings(

@@ -5,7 +5,7 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict
+from pydantic import BaseModel, ConfigDict, Field
 
 from app.processing.schemas import FlightProcessing
 from app.vocabulary import FlightStatus, JobStatus
@@ -25,6 +25,7 @@ class FlightFileRead(_Output):
 
 
 class ProcessingJobRead(_Output):
+    id: int = Field(description="The job, as ``GET /v1/processing-jobs/{id}`` reads it.")
     kind: str
     status: JobStatus
     attempts: int

@@ -109,6 +109,9 @@ def test_upload_stores_the_file_queues_processing_and_reports_status(
     assert message["headers"]["task"] == "gearlife.process_flight"
     assert json.loads(__import__("base64").b64decode(message["body"]))[0] == [job_id]
     assert staging_leftovers(settings) == []
+    assert status["jobs"][0]["id"] == job_id  # the flight names its job, which the job endpoint reads
+    job = client.get(f"/v1/processing-jobs/{job_id}", headers=tenant.headers).json()
+    assert (job["flight_id"], job["kind"], job["status"]) == (accepted["flight_id"], "process_flight", "queued")
 
 
 @pytest.mark.usefixtures("publish_to_test_broker")

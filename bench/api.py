@@ -449,8 +449,13 @@ def cpu_per_request(paths: dict[str, list[str]], key: str, requests: int = 100) 
 def start_api(env: dict[str, str], port: int, workers: int) -> subprocess.Popen[bytes]:
     from app.cli.serve import api_command
 
-    process = subprocess.Popen(
-        api_command("127.0.0.1", port, workers), cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    process = subprocess.Popen(  # its own process group: a failed start is killed with its worker processes
+        api_command("127.0.0.1", port, workers),
+        cwd=ROOT,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
     )
     deadline = time.monotonic() + 180  # a start-up takes ~30 s on this machine at load 12
     while time.monotonic() < deadline:
@@ -460,7 +465,8 @@ def start_api(env: dict[str, str], port: int, workers: int) -> subprocess.Popen[
         except httpx.HTTPError:
             pass
         time.sleep(0.3)
-    process.kill()
+    os.killpg(process.pid, signal.SIGKILL)  # the uvicorn parent and the workers it forked
+    process.wait()
     raise SystemExit("the API did not become ready")
 
 

@@ -59,6 +59,13 @@ def page_url(request: Request, limit: int, offset: int) -> str:
     return base.rstrip("/") + relative if base else relative
 
 
+def next_page_url(request: Request, params: PageParams, returned: int, total: int) -> str | None:
+    """The URL of the page after one of ``returned`` items out of ``total`` (None: it was the last)."""
+    if params.offset + returned < total:
+        return page_url(request, params.limit, params.offset + params.limit)
+    return None
+
+
 def paginate(
     session: Session,
     statement: Select[*Ts],
@@ -78,9 +85,8 @@ def paginate(
         items = [build(row) for row in session.execute(page).all()]
     else:
         items = [schema.model_validate(row) for row in session.scalars(page).all()]
-    next_url = None
-    if params.offset + len(items) < total:
-        next_url = page_url(request, params.limit, params.offset + params.limit)
+    next_url = next_page_url(request, params, len(items), total)
+    if next_url is not None:
         response.headers["Link"] = f'<{next_url}>; rel="next"'
     # Page[schema] is built at run time (pydantic validates and documents the items as ``schema``); mypy
     # reads a subscript as a static type and refuses the variable, so this one ignore stays.
@@ -122,9 +128,7 @@ def page_of(
     total = connection.execute(query.count, values).scalar_one()
     rows = connection.execute(query.page, {**values, "limit": params.limit, "offset": params.offset}).mappings()
     items = [build(row) for row in rows]
-    next_url = None
-    if params.offset + len(items) < total:
-        next_url = page_url(request, params.limit, params.offset + params.limit)
+    next_url = next_page_url(request, params, len(items), total)
     body = {"items": items, "total": total, "limit": params.limit, "offset": params.offset, "next": next_url}
     return body, {"Link": f'<{next_url}>; rel="next"'} if next_url is not None else None
 

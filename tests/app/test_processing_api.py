@@ -18,6 +18,17 @@ def recompute_jobs(session) -> list[ProcessingJob]:
     return list(session.scalars(select(ProcessingJob).where(ProcessingJob.kind == RECOMPUTE_FATIGUE)).all())
 
 
+def install_entry(fleet: Fleet) -> dict:
+    """A log-card entry (request body) fitting a component at MLG-L of the fleet's aircraft the day before T0."""
+    return {
+        "event": "install",
+        "aircraft_id": fleet.aircraft.id,
+        "position": "MLG-L",
+        "performed_at": (T0 - timedelta(days=1)).isoformat(),
+        "aircraft_cycles": 0,
+    }
+
+
 def test_a_log_card_entry_queues_a_recompute_that_brings_the_component_up_to_date(
     client, tenant, settings, db_session
 ) -> None:
@@ -25,13 +36,7 @@ def test_a_log_card_entry_queues_a_recompute_that_brings_the_component_up_to_dat
     gear = fleet.component("S1")
     for i in range(2):
         fleet.landing(i)
-    entry = {
-        "event": "install",
-        "aircraft_id": fleet.aircraft.id,
-        "position": "MLG-L",
-        "performed_at": (T0 - timedelta(days=1)).isoformat(),
-        "aircraft_cycles": 0,
-    }
+    entry = install_entry(fleet)
     client.post(f"/v1/components/{gear.id}/log-card", json=entry, headers=tenant.headers).raise_for_status()
     (job,) = recompute_jobs(db_session)
     assert (job.component_id, job.status) == (gear.id, "queued")  # no broker consumer here: it waits
@@ -90,13 +95,7 @@ def test_a_log_card_entry_is_committed_with_its_recompute_jobs_or_not_at_all(
 
     fleet = Fleet(db_session, tenant.operator_id, settings.resolved_storage_dir)
     gear = fleet.component("S1")
-    entry = {
-        "event": "install",
-        "aircraft_id": fleet.aircraft.id,
-        "position": "MLG-L",
-        "performed_at": (T0 - timedelta(days=1)).isoformat(),
-        "aircraft_cycles": 0,
-    }
+    entry = install_entry(fleet)
 
     def fail(*_args):
         raise RuntimeError("queueing failed")

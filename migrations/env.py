@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from alembic import context
+from sqlalchemy import Connection
 
 from app.config import get_settings
 from app.db import UTCDateTime, make_engine
@@ -34,15 +35,28 @@ def run_migrations_offline() -> None:
 
 def run_migrations_online() -> None:
     engine = make_engine(database_url())
+    sqlite = engine.dialect.name == "sqlite"
     try:
         with engine.connect() as connection:
+            if sqlite:  # a batch rebuild drops the old table: with foreign keys on, that nulls or deletes referrers
+                connection.exec_driver_sql("PRAGMA foreign_keys=OFF")
+                connection.commit()  # end SQLAlchemy's autobegun transaction so Alembic's own one commits
             context.configure(
                 connection=connection, target_metadata=metadata, render_as_batch=True, render_item=render_item
             )
             with context.begin_transaction():
                 context.run_migrations()
+                if sqlite:
+                    check_foreign_keys(connection)
     finally:
         engine.dispose()
+
+
+def check_foreign_keys(connection: Connection) -> None:
+    """Refuse (roll back) a SQLite migration that left a row referring to a missing one."""
+    violations = connection.exec_driver_sql("PRAGMA foreign_key_check").all()
+    if violations:
+        raise RuntimeError(f"migration left {len(violations)} dangling foreign keys, e.g. {tuple(violations[0])}")
 
 
 if context.is_offline_mode():

@@ -225,3 +225,43 @@ def test_streaming_state_upgrade_converts_json_and_npz_rows_exactly(db_session, 
         in_order = [*loads, fleet.loads[landings[-1].id], fleet.loads[landings[-2].id]]
         truth_state, truth_closed, _ = offline(in_order)
         assert_state(session.scalars(select(ComponentFatigueState)).one(), truth_state, truth_closed)
+
+
+def test_downgrade_past_0005_and_0003_keeps_jobs_and_key_references(db_session, operator_factory, settings):
+    """Downgrading a database with stored flights, jobs and log-card entries below 0003 keeps every API-key
+    reference (SQLite's table rebuilds must not fire ``ON DELETE SET NULL``) and the flights' jobs (0005 renames
+    them to its ``ingest`` kind after dropping the kind check, not before); upgrading again keeps them too."""
+    from datetime import timedelta
+
+    from alembic import command
+    from sqlalchemy import text
+
+    from app.auth.service import create_api_key
+    from app.db import alembic_config, get_sessionmaker, upgrade_database
+    from app.processing.tables import PROCESS_FLIGHT, ProcessingJob
+    from tests.app.test_processing_fatigue import T0, Fleet
+
+    operator = operator_factory()
+    key_id = create_api_key(db_session, operator.id, ["upload"], "integration")[0].id
+    fleet = Fleet(db_session, operator.id, settings.resolved_storage_dir)
+    entry = fleet.entry(fleet.component("S1"), "install", T0 - timedelta(days=1), 0)
+    flight = fleet.flight(0)
+    db_session.add(ProcessingJob(flight_id=flight.id, kind=PROCESS_FLIGHT, status="succeeded", attempts=1))
+    db_session.commit()
+    db_session.execute(text("UPDATE flight_files SET uploaded_by_key_id = :k"), {"k": key_id})
+    db_session.execute(text("UPDATE log_card_entries SET recorded_by_key_id = :k"), {"k": key_id})
+    db_session.commit()
+    db_session.close()
+
+    def references() -> tuple[object, ...]:
+        with get_sessionmaker()() as session:
+            return (
+                session.execute(text("SELECT uploaded_by_key_id FROM flight_files")).scalar_one(),
+                session.execute(text(f"SELECT recorded_by_key_id FROM log_card_entries WHERE id={entry.id}")).scalar(),
+                session.execute(text("SELECT flight_id, kind FROM processing_jobs")).one(),
+            )
+
+    command.downgrade(alembic_config(settings.database_url), "0002")
+    assert references() == (key_id, key_id, (flight.id, "ingest"))
+    upgrade_database(settings.database_url)
+    assert references() == (key_id, key_id, (flight.id, PROCESS_FLIGHT))

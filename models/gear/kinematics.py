@@ -52,7 +52,8 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def rotation_from_quaternion(quaternion: np.ndarray) -> np.ndarray:
     """``R_WB`` (..., 3, 3) from unit quaternions (..., 4) ordered (x, y, z, w)."""
-    x, y, z, w = np.moveaxis(np.asarray(quaternion, dtype=float), -1, 0)
+    quaternion = np.asarray(quaternion, dtype=float)
+    x, y, z, w = quaternion[..., 0], quaternion[..., 1], quaternion[..., 2], quaternion[..., 3]  # np.moveaxis ~10 us
     rotation = np.empty(x.shape + (3, 3))  # filled entry by entry: nested np.stack cost ~60 us a call (speed)
     rotation[..., 0, 0] = 1 - 2 * (y * y + z * z)
     rotation[..., 0, 1] = 2 * (x * y - z * w)

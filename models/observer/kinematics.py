@@ -10,33 +10,48 @@ by removing ``alpha x r + omega x (omega x r)`` (``r`` IMU offset from the CG).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
-from scipy.signal import butter, savgol_filter, sosfiltfilt
+from scipy.signal import butter, savgol_filter, sosfilt, sosfilt_zi
 
 from models.flight_data import parameters as names
-from models.gear.kinematics import rotation_from_quaternion
+from models.gear.kinematics import cross, rotation_from_quaternion
 from models.observer.channels import BODY_RATES, FlightChannels, Series
 from models.observer.result import ObserverError
 from models.synth.kinematics import FLU_TO_FRD, GRAVITY_WORLD, point_acceleration
 
 
-def _axis_quaternion(angle: np.ndarray, axis: int) -> np.ndarray:
-    q = np.zeros(angle.shape + (4,))
-    q[..., axis] = np.sin(0.5 * angle)
-    q[..., 3] = np.cos(0.5 * angle)
+def quaternion_from_euler(roll: np.ndarray, pitch: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """Quaternions (n, 4) (x, y, z, w) of ``R_WB = Rz(-yaw) Ry(-pitch) Rx(roll)`` (aerospace angles, rad): the
+    Hamilton product of the three axis quaternions written out (was three products of (n, 4) arrays, ~0.6 ms a
+    call on 3000 instants; same values to rounding)."""
+    roll, pitch, yaw = (np.asarray(a, dtype=float) for a in (roll, pitch, yaw))
+    sx, cx = np.sin(0.5 * roll), np.cos(0.5 * roll)
+    sy, cy = np.sin(-0.5 * pitch), np.cos(0.5 * pitch)
+    sz, cz = np.sin(-0.5 * yaw), np.cos(0.5 * yaw)
+    q = np.empty(roll.shape + (4,))
+    q[..., 0] = cz * cy * sx - cx * sz * sy
+    q[..., 1] = cx * cz * sy + cy * sz * sx
+    q[..., 2] = cx * cy * sz - cz * sy * sx
+    q[..., 3] = cz * cy * cx + sz * sy * sx
     return q
 
 
-def _product(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product of (..., 4) quaternions ordered (x, y, z, w)."""
-    av, aw, bv, bw = a[..., :3], a[..., 3:], b[..., :3], b[..., 3:]
-    return np.concatenate([aw * bv + bw * av + np.cross(av, bv), aw * bw - (av * bv).sum(-1, keepdims=True)], -1)
+def rotate(rotation: np.ndarray, vectors: np.ndarray) -> np.ndarray:
+    """``R v`` per row: ``rotation`` (n, 3, 3), ``vectors`` (n, 3) -> (n, 3) (as ``einsum("nij,nj->ni")``, at half
+    its cost)."""
+    return (
+        rotation[:, :, 0] * vectors[:, 0:1] + rotation[:, :, 1] * vectors[:, 1:2] + rotation[:, :, 2] * vectors[:, 2:3]
+    )
 
 
-def quaternion_from_euler(roll: np.ndarray, pitch: np.ndarray, yaw: np.ndarray) -> np.ndarray:
-    """Quaternions (n, 4) (x, y, z, w) of ``R_WB = Rz(-yaw) Ry(-pitch) Rx(roll)`` (aerospace angles, rad)."""
-    return _product(_product(_axis_quaternion(-yaw, 2), _axis_quaternion(-pitch, 1)), _axis_quaternion(roll, 0))
+def rotate_back(rotation: np.ndarray, vectors: np.ndarray) -> np.ndarray:
+    """``R^T v`` per row: ``rotation`` (n, 3, 3), ``vectors`` (n, 3) -> (n, 3) (as ``einsum("nji,nj->ni")``)."""
+    return (
+        rotation[:, 0, :] * vectors[:, 0:1] + rotation[:, 1, :] * vectors[:, 1:2] + rotation[:, 2, :] * vectors[:, 2:3]
+    )
 
 
 def body_rates_from_euler(
@@ -64,15 +79,38 @@ def cumulative_trapezoid(values: np.ndarray, t: np.ndarray) -> np.ndarray:
     return np.concatenate([np.zeros_like(values[:1]), np.cumsum(steps, axis=0)])
 
 
+#: scipy's default padding of ``sosfiltfilt`` for one 2nd-order section: 3 x (2 x 1 + 1) taps
+DEFAULT_PAD = 9
+
+
 def low_pass(values: np.ndarray, rate: float, cutoff: float, pad: int | None = None) -> np.ndarray:
     """Zero-phase 2nd-order Butterworth low-pass of ``values`` (n, ...) sampled at ``rate`` Hz along axis 0
     (``pad`` samples of odd extension at the ends, at most n - 1; None: scipy's default); unchanged when
-    ``cutoff`` is at or above 0.45 ``rate`` or the series is too short to filter."""
+    ``cutoff`` is at or above 0.45 ``rate`` or the series is too short to filter.
+
+    ``scipy.signal.sosfiltfilt(sos, values, axis=0, padlen=pad)`` written out with the filter and its initial
+    state designed once per cutoff and rate (``butter`` and ``sosfilt_zi`` cost ~2 ms a call, ~7 calls an
+    observation; same arithmetic, same values: tested)."""
     if cutoff >= 0.45 * rate or values.shape[0] < 16:
         return values
+    sos, zi = _butter_sos(float(cutoff), float(rate))
+    x = np.asarray(values, dtype=float)
+    edge = DEFAULT_PAD if pad is None else min(pad, x.shape[0] - 1)
+    if edge > 0:  # odd extension, as scipy.signal's odd_ext
+        x = np.concatenate([2 * x[:1] - x[edge:0:-1], x, 2 * x[-1:] - x[-2 : -(edge + 2) : -1]])
+    state = zi.reshape((1, 2) + (1,) * (x.ndim - 1))
+    y, _ = sosfilt(sos, x, axis=0, zi=state * x[:1])
+    y, _ = sosfilt(sos, y[::-1], axis=0, zi=state * y[-1:])
+    y = y[::-1]
+    return y[edge:-edge] if edge > 0 else y
+
+
+@lru_cache(maxsize=64)
+def _butter_sos(cutoff: float, rate: float) -> tuple[np.ndarray, np.ndarray]:
+    """2nd-order Butterworth low-pass section (1, 6) and its steady-state initial condition (1, 2), designed once
+    per cutoff and rate (not to be written to: shared)."""
     sos = butter(2, cutoff, fs=rate, output="sos")
-    padlen = None if pad is None else min(pad, values.shape[0] - 1)
-    return sosfiltfilt(sos, values, axis=0, padlen=padlen)
+    return sos, sosfilt_zi(sos)
 
 
 #: body-rate derivative (angular acceleration) low-passed at this frequency, Hz: rate noise differentiated at
@@ -99,6 +137,18 @@ ATTITUDE_WINDOW = 0.25
 #: degree of the polynomial in time fitted to the integrated velocity's deviation from groundspeed and
 #: vertical speed (0: constant offset; 1: offset and accelerometer bias)
 VELOCITY_FIT_DEGREE = 1
+
+
+class MotionSamples(NamedTuple):
+    """Recorded motion at instants (n,): attitude quaternions W<-B (n, 4), rotations (n, 3, 3), body rates
+    ``omega`` (n, 3) rad/s, angular accelerations ``alpha`` (n, 3) rad/s^2, classical CG accelerations (n, 3)
+    m/s^2, body axes (:meth:`RecordedMotion.samples`)."""
+
+    quaternion: np.ndarray
+    rotation: np.ndarray
+    omega: np.ndarray
+    alpha: np.ndarray
+    cg_acceleration: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -179,9 +229,19 @@ class RecordedMotion:
     def cg_acceleration(self, t: np.ndarray, quaternion: np.ndarray) -> np.ndarray:
         """Classical CG acceleration (n, 3), m/s^2, body axes, at ``t`` with attitudes ``quaternion``."""
         rotation = rotation_from_quaternion(quaternion)
-        imu = self.specific_force(t) + np.einsum("nji,j->ni", rotation, GRAVITY_WORLD)
-        omega, alpha = self.angular_velocity(t), self.angular_acceleration(t)
+        return self._cg_acceleration(t, rotation, self.angular_velocity(t), self.angular_acceleration(t))
+
+    def _cg_acceleration(self, t: np.ndarray, rotation: np.ndarray, omega: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+        imu = self.specific_force(t) + GRAVITY_WORLD @ rotation
         return imu - (point_acceleration(np.zeros_like(imu), omega, alpha, self.imu_offset))
+
+    def samples(self, t: np.ndarray, heading_reference: float) -> MotionSamples:
+        """Attitude, rotation, body rates, angular and CG accelerations at record instants ``t`` (each computed once:
+        :meth:`attitude`, :meth:`angular_velocity`, :meth:`angular_acceleration`, :meth:`cg_acceleration`)."""
+        quaternion = self.attitude(t, heading_reference)
+        rotation = rotation_from_quaternion(quaternion)
+        omega, alpha = self.angular_velocity(t), self.angular_acceleration(t)
+        return MotionSamples(quaternion, rotation, omega, alpha, self._cg_acceleration(t, rotation, omega, alpha))
 
     def velocity_correction(
         self, t: np.ndarray, rotation: np.ndarray, omega: np.ndarray, velocity: np.ndarray
@@ -190,7 +250,7 @@ class RecordedMotion:
         (constant offset and accelerometer bias), that best fits the integrated CG ``velocity`` (n, 3) to the
         recorded groundspeed (along x) and vertical speed at the IMU over ``t`` (least squares)."""
         c = self.channels
-        imu = velocity + np.einsum("nij,nj->ni", rotation, np.cross(omega, self.imu_offset))
+        imu = velocity + rotate(rotation, cross(omega, self.imu_offset))
         correction = np.zeros_like(velocity)
         span = t - t[0]
         for axis, residual in (
@@ -209,12 +269,10 @@ class RecordedMotion:
         span (the approach before ``contact`` lengthens the baseline of the bias estimate); the lateral
         component is relative to its value at ``contact`` (crab is estimated separately)."""
         t = np.arange(start, end + 0.5 / rate, 1.0 / rate)
-        quaternion = self.attitude(t, heading_reference)
-        rotation = rotation_from_quaternion(quaternion)
-        accel = np.einsum("nij,nj->ni", rotation, self.cg_acceleration(t, quaternion))
-        velocity = cumulative_trapezoid(accel, t)
+        motion = self.samples(t, heading_reference)
+        velocity = cumulative_trapezoid(rotate(motion.rotation, motion.cg_acceleration), t)
         velocity[:, 1] -= np.interp(contact, t, velocity[:, 1])
-        velocity += self.velocity_correction(t, rotation, self.angular_velocity(t), velocity)
+        velocity += self.velocity_correction(t, motion.rotation, motion.omega, velocity)
         return CgVelocity(t, velocity)
 
     def cg_velocity_world(self, t: float, quaternion: np.ndarray) -> np.ndarray:
@@ -222,7 +280,7 @@ class RecordedMotion:
         c = self.channels
         imu = np.array([c[names.GROUNDSPEED].at(t), 0.0, c[names.VERTICAL_SPEED].at(t)])
         omega = self.angular_velocity(np.array([t]))[0]
-        return imu - rotation_from_quaternion(quaternion) @ np.cross(omega, self.imu_offset)
+        return imu - rotation_from_quaternion(quaternion) @ cross(omega, self.imu_offset)
 
 
 #: radio-altitude height anchor: recorded heights used up to this long before the estimated contact, s (the

@@ -21,7 +21,7 @@ from models.gear.kinematics import rotation_from_quaternion
 from models.gear.result import MAIN_GEAR_POSITIONS
 from models.observer.channels import MOTION_CHANNELS, FlightChannels, Series, read_channels
 from models.observer.definition import AircraftDefinition
-from models.observer.kinematics import CgVelocity, RecordedMotion, low_pass, radio_altitude_contact
+from models.observer.kinematics import CgVelocity, RecordedMotion, low_pass, radio_altitude_contact, rotate
 from models.observer.landings import LandingCycle, landing_cycles
 from models.observer.result import (
     OBSERVER_VERSION,
@@ -361,9 +361,7 @@ def _observe_landing(
     gears = {}
     for k, position in enumerate(MAIN_GEAR_POSITIONS):
         load, rotation = history.axle_load[k], history.body_from_axle[k]
-        body = np.concatenate(
-            [np.einsum("nij,nj->ni", rotation, load[:, :3]), np.einsum("nij,nj->ni", rotation, load[:, 3:])], axis=1
-        )
+        body = np.concatenate([rotate(rotation, load[:, :3]), rotate(rotation, load[:, 3:])], axis=1)
         gears[position] = GearLoads(position, history.time, load, body, load_peaks(history.time, load))
     normal = channels[names.ACCELERATION_NORMAL]
     window = (normal.time >= contact - 0.5) & (normal.time <= end)

@@ -40,7 +40,7 @@ from models.gear.simulation import extended_stroke
 from models.gear.tree import kinematic_tree
 from models.observer import kernels
 from models.observer.definition import AircraftDefinition
-from models.observer.kinematics import CgVelocity, RecordedMotion
+from models.observer.kinematics import CgVelocity, RecordedMotion, rotate, rotate_back
 from models.observer.result import ObserverError, ObserverOptions
 
 #: slip-angle step of the numerical cornering stiffness, rad
@@ -113,7 +113,8 @@ class _Recorder:
     def history(self) -> LoadHistory:
         n = self.count
         transposed = self.frames[:n, :, :9].reshape(n, -1, 3, 3)  # column-major storage: R^T per frame
-        body_from_axle = np.einsum("nij,ngkj->gnik", transposed[:, 0], transposed[:, 1:])  # R_base^T R_axle
+        # R_base^T R_axle per gear (matmul: the einsum took ~2.4 ms on a 3 s history)
+        body_from_axle = np.matmul(transposed[:, None, 0], transposed[:, 1:].swapaxes(-1, -2)).transpose(1, 0, 2, 3)
         return LoadHistory(
             self.time[:n].copy(),
             -self.wrench[:n].transpose(1, 0, 2),
@@ -335,11 +336,8 @@ class ObserverModel:
         the current position.
         """
         h = float(t[1] - t[0]) if t.size > 1 else self.options.time_step
-        quaternion = motion.attitude(t, heading_reference)
-        rotation = rotation_from_quaternion(quaternion)
-        omega, alpha = motion.angular_velocity(t), motion.angular_acceleration(t)
-        accel_body = motion.cg_acceleration(t, quaternion)
-        accel_world = np.einsum("nij,nj->ni", rotation, accel_body)
+        quaternion, rotation, omega, alpha, accel_body = motion.samples(t, heading_reference)
+        accel_world = rotate(rotation, accel_body)
         velocity0 = rotation_from_quaternion(q[3:7]) @ v[:3]
         if velocity_estimate is None:
             velocity = velocity0 + h * np.concatenate([np.zeros((1, 3)), np.cumsum(accel_world[:-1], axis=0)])
@@ -347,7 +345,7 @@ class ObserverModel:
             velocity = velocity_estimate.at(t)
             velocity[:, 1] += velocity0[1] - velocity[0, 1]
         position = q[:3] + h * np.cumsum(velocity, axis=0) - h * velocity[0]
-        velocity_body = np.einsum("nji,nj->ni", rotation, velocity)
+        velocity_body = rotate_back(rotation, velocity)
         base_q = np.concatenate([position, quaternion], axis=1)
         base_v = np.concatenate([velocity_body, omega], axis=1)
         base_a = np.concatenate([accel_body - cross(omega, velocity_body), alpha], axis=1)

@@ -10,7 +10,8 @@ Safety: before any sample or attribute value is read, every object reachable fro
 checked (:func:`check_structure`): only hard links (no soft, external or user-defined link), no
 dataset with external raw storage or a virtual layout, only the gzip/shuffle/fletcher32 filters
 libhdf5 has built in (an unknown filter id would make libhdf5 load a plugin), no object or region
-reference in any datatype, bounded object count, depth, attributes per object and chunk size.
+reference in any datatype (looked for twice: by the HDF5 datatype class and by h5py's numpy dtype), bounded
+object count, depth, attributes per object and chunk size.
 So the HDF5 library never opens a second file. Error messages are gearlife's own, never
 libhdf5's (which would name files on the server).
 """
@@ -19,6 +20,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, overload
@@ -118,17 +120,27 @@ def _open(path: str | Path) -> h5py.File:
         raise FlightDataError(UNREADABLE) from None
 
 
-def _link_names(group: h5py.Group) -> list[bytes]:
-    names: list[bytes] = []
-    group.id.links.iterate(names.append)
-    return names
+#: where a refusal happened: the text, or a function making it (built only when something is refused)
+Where = str | Callable[[], str]
 
 
-def _check_dtype(dtype: np.dtype, where: str) -> None:
+def _where(where: Where) -> str:
+    return where if isinstance(where, str) else where()
+
+
+def _plain_dtype(dtype: np.dtype) -> bool:
+    """A numpy dtype that cannot hold a reference: no h5py metadata (h5py marks references, variable-length
+    and enum types by metadata, which :func:`h5py.check_dtype` reads), no fields, no subarray, not object."""
+    return dtype.metadata is None and dtype.names is None and dtype.subdtype is None and dtype.kind != "O"
+
+
+def _check_dtype(dtype: np.dtype, where: Where) -> None:
     import h5py
 
+    if _plain_dtype(dtype):
+        return
     if h5py.check_dtype(ref=dtype) is not None:
-        raise _Refused(f"{where}: object or region references are refused")
+        raise _Refused(f"{_where(where)}: object or region references are refused")
     if dtype.fields:
         for field_dtype, *_ in dtype.fields.values():
             _check_dtype(field_dtype, where)
@@ -139,25 +151,49 @@ def _check_dtype(dtype: np.dtype, where: str) -> None:
         _check_dtype(np.dtype(base), where)
 
 
-def _check_attributes(obj: h5py.HLObject, where: str, limits: ReadLimits) -> None:
-    from h5py import h5a, h5o
+def _refuse_reference_class(type_id: h5py.h5t.TypeID, where: Where) -> None:
+    """Refuse an HDF5 datatype that is or holds (as a compound member, array or variable-length base) one of
+    the reference class, whatever numpy form h5py gives it; :func:`_check_dtype` checks h5py's numpy form as
+    well."""
+    from h5py import h5t
 
-    count = h5o.get_info(obj.id).num_attrs
+    kind = type_id.get_class()
+    if kind == h5t.REFERENCE:
+        raise _Refused(f"{_where(where)}: object or region references are refused")
+    if kind == h5t.COMPOUND:
+        for index in range(type_id.get_nmembers()):
+            _refuse_reference_class(type_id.get_member_type(index), where)
+    elif kind in (h5t.ARRAY, h5t.VLEN):
+        _refuse_reference_class(type_id.get_super(), where)
+
+
+def _check_attributes(oid: h5py.h5o.ObjectID, count: int, where: str, limits: ReadLimits) -> None:
+    """Every attribute of the object ``oid`` (``count`` of them, from its object info): each is opened and its
+    datatype checked (:func:`_refuse_reference_class`, :func:`_check_dtype`), none read. The attribute's name
+    is read for a refusal's message only."""
+    from h5py import h5a
+
     if count > limits.max_attributes:
         raise _Refused(f"{where}: {count} attributes, more than {limits.max_attributes}")
     for index in range(count):
-        attribute = h5a.open(obj.id, index=index)
+        attribute = h5a.open(oid, index=index)
+
+        def context(attribute: h5py.h5a.AttrID = attribute) -> str:
+            return f"{where} attribute {attribute_name(attribute.name.decode('utf-8', 'replace'))!r}"
+
         try:
-            dtype = attribute.dtype
+            type_id = attribute.get_type()
+            dtype = type_id.dtype
         except _H5_ERRORS:
             raise _Refused(f"{where}: attribute of an unsupported datatype") from None
-        _check_dtype(dtype, f"{where} attribute {attribute_name(attribute.name.decode('utf-8', 'replace'))!r}")
+        _refuse_reference_class(type_id, context)
+        _check_dtype(dtype, context)
 
 
-def _check_dataset(dataset: h5py.Dataset, where: str, limits: ReadLimits) -> None:
+def _check_dataset(dataset: h5py.h5d.DatasetID, where: str, limits: ReadLimits) -> None:
     from h5py import h5d
 
-    plist = dataset.id.get_create_plist()
+    plist = dataset.get_create_plist()
     layout = plist.get_layout()
     if layout == h5d.VIRTUAL:
         raise _Refused(f"{where}: virtual datasets are refused")
@@ -168,9 +204,11 @@ def _check_dataset(dataset: h5py.Dataset, where: str, limits: ReadLimits) -> Non
         if filter_id not in ALLOWED_FILTERS:
             raise _Refused(f"{where}: filter {filter_id} is refused (allowed: {', '.join(ALLOWED_FILTERS.values())})")
     try:
+        type_id = dataset.get_type()
         dtype = dataset.dtype
     except _H5_ERRORS:
         raise _Refused(f"{where}: unsupported datatype") from None
+    _refuse_reference_class(type_id, where)
     _check_dtype(dtype, where)
     if layout == h5d.CHUNKED:
         chunk_bytes = math.prod(plist.get_chunk()) * dtype.itemsize
@@ -178,61 +216,102 @@ def _check_dataset(dataset: h5py.Dataset, where: str, limits: ReadLimits) -> Non
             raise _Refused(f"{where}: chunks of {chunk_bytes} bytes, more than {limits.max_chunk_bytes}")
 
 
+def _check_named_type(type_id: h5py.h5t.TypeID, where: str) -> None:
+    try:
+        dtype = type_id.dtype
+    except _H5_ERRORS:
+        raise _Refused(f"{where}: unsupported datatype") from None
+    _refuse_reference_class(type_id, where)
+    _check_dtype(dtype, where)
+
+
+def _links(group: h5py.h5g.GroupID) -> list[tuple[bytes, int]]:
+    """Name and type of every link of ``group``, in one pass."""
+    links: list[tuple[bytes, int]] = []
+    group.links.iterate(lambda raw, info: links.append((raw, info.type)), info=True)
+    return links
+
+
 def check_structure(f: h5py.File, limits: ReadLimits) -> None:
     """Refuse a file with anything that makes libhdf5 open another file or decode without bound.
 
-    Walks every object reachable from the root by hard links (each once), reading no data.
+    Walks every object reachable from the root by hard links (each once), reading no data, on h5py's
+    low-level identifiers (no high-level object is made per link).
     """
     from h5py import h5l, h5o
 
-    stack = [(f, "", 0)]
+    root = f.id
+    stack: list[tuple[h5py.h5g.GroupID, str, int]] = [(root, "", 0)]
+    _check_attributes(root, h5o.get_info(root).num_attrs, "/", limits)
     seen: set[tuple[int, int]] = set()
     while stack:
         group, path, depth = stack.pop()
-        _check_attributes(group, path or "/", limits)
-        for raw in _link_names(group):
-            name = raw.decode("utf-8", "replace")
-            where = f"{path}/{name}"
-            link_type = group.id.links.get_info(raw).type
+        for raw, link_type in _links(group):
+            where = f"{path}/{raw.decode('utf-8', 'replace')}"
             if link_type != h5l.TYPE_HARD:
                 kind = {h5l.TYPE_SOFT: "soft", h5l.TYPE_EXTERNAL: "external"}.get(link_type, "user-defined")
                 raise _Refused(f"{where}: {kind} links are refused (only hard links)")
-            info = h5o.get_info(h5o.open(group.id, raw))
+            oid = h5o.open(group, raw)
+            info = h5o.get_info(oid)
             key = (info.fileno, info.addr)
             if key in seen:
                 continue
             seen.add(key)
             if len(seen) > limits.max_objects:
                 raise _Refused(f"more than {limits.max_objects} HDF5 objects")
-            obj = group[raw]
-            _check_attributes(obj, where, limits)
+            _check_attributes(oid, info.num_attrs, where, limits)
             if info.type == h5o.TYPE_GROUP:
                 if depth + 1 > limits.max_depth:
                     raise _Refused(f"{where}: groups nested deeper than {limits.max_depth}")
-                stack.append((obj, where, depth + 1))
+                stack.append((oid, where, depth + 1))
             elif info.type == h5o.TYPE_DATASET:
-                _check_dataset(obj, where, limits)
+                _check_dataset(oid, where, limits)
             else:  # a named datatype
-                _check_dtype(obj.dtype, where)
+                _check_named_type(oid, where)
 
 
 # ---------------------------------------------------------------- attributes
 
 
-def _attribute(obj: h5py.HLObject, key: str, where: str, limits: ReadLimits) -> Any:
-    """Value of attribute ``key`` (None if absent); its size is checked before it is read."""
+def _attribute_value(attribute: h5py.h5a.AttrID, dtype: np.dtype) -> Any:
+    """The value of an open attribute of numpy type ``dtype`` (its ``attribute.dtype``), read as h5py's
+    ``AttributeManager.__getitem__`` reads it (h5py 3, ``_hl/attrs.py``: ``Empty`` for a null dataspace, a
+    top-level array type as extra dimensions, variable-length strings decoded, a scalar unwrapped), without
+    opening it and converting its datatype a second time (tests check it against h5py's on every kind)."""
     import h5py
-    from h5py import h5a
 
-    if key not in obj.attrs:
+    shape = attribute.shape
+    if shape is None:
+        return h5py.Empty(dtype)
+    memory_type = h5py.h5t.py_create(dtype)
+    if dtype.subdtype is not None:
+        dtype, extra = dtype.subdtype
+        shape = shape + extra
+    array = np.zeros(shape, dtype=dtype, order="C")
+    attribute.read(array, mtype=memory_type)
+    string_info = h5py.h5t.check_string_dtype(dtype)
+    if string_info and string_info.length is None:
+        array = np.array([b.decode("utf-8", "surrogateescape") for b in array.flat], dtype=dtype).reshape(array.shape)
+    if array.ndim == 0:
+        return array[()]
+    return array
+
+
+def _attribute(oid: h5py.h5o.ObjectID, key: str, where: str, limits: ReadLimits) -> Any:
+    """Value of attribute ``key`` of the object ``oid`` (None if absent); its size is checked before it is read."""
+    import h5py
+
+    raw = key.encode()
+    if not h5py.h5a.exists(oid, raw):
         return None
-    attribute = h5a.open(obj.id, key.encode())
+    attribute = h5py.h5a.open(oid, raw)
     size, shape = attribute.get_storage_size(), attribute.shape
     if size > limits.max_attribute_bytes:
         raise _Refused(f"{where}: attribute {key!r} of {size} bytes, more than {limits.max_attribute_bytes}")
-    if h5py.check_dtype(vlen=attribute.dtype) is not None and shape not in ((), (1,)):
+    dtype = attribute.dtype
+    if h5py.check_dtype(vlen=dtype) is not None and shape not in ((), (1,)):
         raise _Refused(f"{where}: attribute {key!r} must be one value, got shape {shape}")
-    value = obj.attrs[key]
+    value = _attribute_value(attribute, dtype)
     if isinstance(value, h5py.Empty):
         raise _Refused(f"{where}: attribute {key!r} is empty")
     if isinstance(value, str | bytes) and len(value) > limits.max_attribute_bytes:  # variable-length text
@@ -240,7 +319,7 @@ def _attribute(obj: h5py.HLObject, key: str, where: str, limits: ReadLimits) -> 
     return value
 
 
-def _number(obj: h5py.HLObject, key: str, where: str, limits: ReadLimits, default: float | None = None) -> float:
+def _number(obj: h5py.h5o.ObjectID, key: str, where: str, limits: ReadLimits, default: float | None = None) -> float:
     value = _attribute(obj, key, where, limits)
     if value is None:
         if default is None:
@@ -252,7 +331,7 @@ def _number(obj: h5py.HLObject, key: str, where: str, limits: ReadLimits, defaul
     return float(array.reshape(()))
 
 
-def _text(obj: h5py.HLObject, key: str, where: str, limits: ReadLimits) -> str | None:
+def _text(obj: h5py.h5o.ObjectID, key: str, where: str, limits: ReadLimits) -> str | None:
     value = _attribute(obj, key, where, limits)
     if isinstance(value, np.ndarray) and value.shape in ((), (1,)) and value.dtype.kind in "SUO":
         value = value.reshape(())[()]
@@ -270,7 +349,7 @@ def root_attributes(f: h5py.File, limits: ReadLimits) -> tuple[dict[str, Any], l
     for key in f.attrs:
         name = attribute_name(key)
         try:
-            value = _attribute(f, key, "/", limits)
+            value = _attribute(f.id, key, "/", limits)
             attributes[name] = json_value(value, max_bytes=limits.max_attribute_bytes)
         except (_Refused, NotPlain) as exc:
             notes.append(f"file attribute {name!r} left out: {exc}")
@@ -283,35 +362,56 @@ def root_attributes(f: h5py.File, limits: ReadLimits) -> tuple[dict[str, Any], l
 @dataclass(frozen=True)
 class _Series:
     name: str
-    data: h5py.Dataset
-    mask: h5py.Dataset | None
+    data: h5py.h5d.DatasetID
+    mask: h5py.h5d.DatasetID | None
     header: ParameterHeader
 
 
-def _series(f: h5py.File, limits: ReadLimits, notes: list[str], mapping: ParameterMapping) -> list[_Series]:
+def _decoded_name(raw: bytes) -> str | bytes:
+    """A link name as h5py's high-level objects give it (``HLObject._d``: UTF-8 text, else the bytes)."""
+    try:
+        return raw.decode("utf8")
+    except UnicodeDecodeError:
+        return raw
+
+
+def _member(group: h5py.h5g.GroupID, raw: bytes) -> h5py.h5o.ObjectID | None:
+    """The object linked as ``raw`` in ``group`` (``Group.get``), None when there is no such link."""
     import h5py
 
-    series = f.get("series")
-    if not isinstance(series, h5py.Group):
+    if not group.links.exists(raw):
+        return None
+    return h5py.h5o.open(group, raw)
+
+
+def _series(f: h5py.File, limits: ReadLimits, notes: list[str], mapping: ParameterMapping) -> list[_Series]:
+    """Every parameter's header and datasets, on h5py's low-level identifiers (one open per object)."""
+    import h5py
+
+    GroupID, DatasetID = h5py.h5g.GroupID, h5py.h5d.DatasetID  # noqa: N806 - classes
+    series = _member(f.id, b"series")
+    if not isinstance(series, GroupID):
         raise FlightDataError("HDF5 file has no /series group (FlightDataAccessor layout expected)")
     out = []
-    for name, group in series.items():
+    for raw in list(series):  # the high-level Group's order (it iterates this identifier)
+        name: Any = _decoded_name(raw)
         where = f"/series/{name}"
-        if not isinstance(group, h5py.Group):
+        group = h5py.h5o.open(series, raw)
+        if not isinstance(group, GroupID):
             raise FlightDataError(f"{where} must be a group")
-        data, mask = group.get("data"), group.get("mask")
-        if isinstance(data, h5py.Dataset) and data.ndim == 1 and data.dtype.kind in "SUO":
+        data, mask = _member(group, b"data"), _member(group, b"mask")
+        if isinstance(data, DatasetID) and data.rank == 1 and data.dtype.kind in "SUO":
             notes.append(f"parameter {name!r}: text samples ({data.dtype}) skipped")
             continue
         if (
-            not isinstance(data, h5py.Dataset)
-            or data.ndim != 1
+            not isinstance(data, DatasetID)
+            or data.rank != 1
             or data.dtype.kind not in "biuf"
             or data.dtype.itemsize > 8
         ):
             raise FlightDataError(f"{where}/data must be a 1-D numeric dataset")
         if mask is not None and (
-            not isinstance(mask, h5py.Dataset) or mask.shape != data.shape or mask.dtype.kind not in "biu"
+            not isinstance(mask, DatasetID) or mask.shape != data.shape or mask.dtype.kind not in "biu"
         ):
             raise FlightDataError(f"{where}/mask must be a boolean dataset shaped like data")
         resolved = mapping.resolve(name, _text(group, "units", where, limits))
@@ -321,7 +421,7 @@ def _series(f: h5py.File, limits: ReadLimits, notes: list[str], mapping: Paramet
             frequency=_number(group, "frequency", where, limits),
             offset=_number(group, "supf_offset", where, limits, 0.0),
             units=resolved.units or "",
-            samples=int(data.size),
+            samples=int(data.shape[0]),
             values_mapping=states if states is not None else resolved.values_mapping,
         )
         out.append(_Series(header.name, data, mask, header))
@@ -329,8 +429,35 @@ def _series(f: h5py.File, limits: ReadLimits, notes: list[str], mapping: Paramet
     return out
 
 
+def _samples(dataset: h5py.h5d.DatasetID) -> np.ndarray:
+    """Every sample of a 1-D dataset, in its own dtype (``Dataset[()]``)."""
+    import h5py
+
+    array = np.empty(dataset.shape, dtype=dataset.dtype)
+    dataset.read(h5py.h5s.ALL, h5py.h5s.ALL, array)
+    return array
+
+
+def _verify(dataset: h5py.h5d.DatasetID, block: int = 0) -> None:
+    """Decode every sample of a 1-D dataset, ``block`` samples at a time (memory bounded), keeping none."""
+    import h5py
+
+    block = block or VERIFY_BLOCK_SAMPLES
+    (size,) = dataset.shape
+    if size <= block:
+        _samples(dataset)
+        return
+    space = dataset.get_space()
+    buffer = np.empty((block,), dtype=dataset.dtype)
+    for start in range(0, size, block):
+        count = min(block, size - start)
+        space.select_hyperslab((start,), (count,))
+        target = buffer[:count]
+        dataset.read(h5py.h5s.create_simple((count,)), space, target)
+
+
 def _values_mapping(
-    group: h5py.Group, name: str, where: str, limits: ReadLimits, notes: list[str]
+    group: h5py.h5g.GroupID, name: str, where: str, limits: ReadLimits, notes: list[str]
 ) -> dict[int, str] | None:
     """FDA's ``values_mapping`` (JSON object raw value -> state, file.py:713-717, keys made numbers as in
     hdfaccess/parameter.py:371-378); only integer raw values are read. A mapping that cannot be read is
@@ -356,7 +483,7 @@ def _values_mapping(
 def _stated_duration(f: h5py.File, limits: ReadLimits) -> float | None:
     if "duration" not in f.attrs:
         return None
-    return check_duration(_number(f, "duration", "/", limits))
+    return check_duration(_number(f.id, "duration", "/", limits))
 
 
 @overload
@@ -405,11 +532,11 @@ def _read(
                     flight.add(
                         Parameter(
                             name=s.name,
-                            data=np.asarray(s.data[()], dtype=np.float64),
+                            data=np.asarray(_samples(s.data), dtype=np.float64),
                             frequency=s.header.frequency,
                             offset=s.header.offset,
                             units=s.header.units,
-                            mask=None if s.mask is None else np.asarray(s.mask[()], dtype=bool),
+                            mask=None if s.mask is None else np.asarray(_samples(s.mask), dtype=bool),
                             values_mapping=s.header.values_mapping,
                         )
                     )
@@ -417,8 +544,7 @@ def _read(
             header = FlightHeader(attributes=attributes, stated_duration=duration, notes=notes)
             for s in series:
                 for dataset in (s.data, s.mask) if s.mask is not None else (s.data,):
-                    for start in range(0, dataset.size, VERIFY_BLOCK_SAMPLES):
-                        dataset[start : start + VERIFY_BLOCK_SAMPLES]
+                    _verify(dataset)
                 header.parameters[s.name] = s.header
             return header
         except FlightDataError:

@@ -389,9 +389,9 @@ class GearForces:
         gm = self.gear_model
         pin.forwardKinematics(gm.model, gm.data, q, v)
         if self.backend == "numba":
-            kernels.gear_forces(
+            kernels.gear_forces_flat(
                 q, v, self.tau, self._placements, self._velocities, self.fext_array, self.take_relaxation_step(),
-                self.arrays, self.implicit,
+                *self.arrays, self.implicit_half_step, self._armature, self.previous_acceleration,
             )  # fmt: skip
             return self.tau, self.fext
         self._read_wheel_kinematics()

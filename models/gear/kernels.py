@@ -409,3 +409,22 @@ def gear_forces(
         q, v, tau, placements, g.gear_index, g.gear_params, g.spring, g.compression, g.recoil, g.flex_table,
         g.wheel_gear, g.wheel_out, g.strut_out, implicit,
     )  # fmt: skip
+
+
+@kernel()
+def gear_forces_flat(
+    q: Floats, v: Floats, tau: Floats, placements: Floats, velocities: Floats, fext: Floats, step: float,
+    wheel_joint: Indices, wheel_params: Floats, runway: Floats, force_lag: Floats, lag_input: Floats,
+    wheel_out: Floats, gear_index: Indices, gear_params: Floats, spring: Floats, compression: Floats, recoil: Floats,
+    flex_table: Floats, wheel_gear: Indices, strut_out: Floats, half_step: float, armature: Floats,
+    previous: Floats,
+) -> None:  # fmt: skip
+    """:func:`gear_forces` for a call from Python: every array a positional argument of its own. numba's
+    dispatcher types plain arrays and floats in C, but a tuple (the :class:`GearArrays`, the implicit-damping
+    triple) element by element in Python on every call (16.5 against 9.6 us an evaluation); the tuples are
+    made here, in compiled code, and the same :func:`gear_forces` runs on them."""
+    gear = GearArrays(
+        wheel_joint, wheel_params, runway, force_lag, lag_input, wheel_out, gear_index, gear_params, spring,
+        compression, recoil, flex_table, wheel_gear, strut_out,
+    )  # fmt: skip
+    gear_forces(q, v, tau, placements, velocities, fext, step, gear, (half_step, armature, previous))

@@ -49,6 +49,47 @@ def test_compiled_gear_forces_equal_the_numpy_reference(runway):
     assert np.abs(compiled.force_lag).max() > 0.1  # and with the tyre relaxation states in use
 
 
+@pytest.mark.parametrize("runway", ["even", "synthetic_rough_iso_b"])
+def test_the_python_entry_kernel_is_the_observers_kernel_bit_for_bit(runway):
+    """GearForces.evaluate calls kernels.gear_forces_flat (every array an argument: no tuple unboxed per call);
+    the observer's compiled loops call kernels.gear_forces with the GearArrays tuple. Along a crab-roll
+    touchdown, relaxation and implicit damping on, both give the same bits in every output and state."""
+    from models.gear import kernels
+
+    scenario = LandingScenario(
+        kind="side_load", mass=64500.0, cg_mac=0.25, pitch=D(6.0), roll=D(3.0), yaw=D(4.0), groundspeed=60.0,
+        sink_speed=2.5, lateral_speed=1.0, duration=0.25, runway=runway,
+    )  # fmt: skip
+    gear_model, forces, base_forces, q0, v0 = build_touchdown(scenario, load_gear_definition())
+    h, states = 5e-4, []
+    integrate(
+        GearDynamics(forces, base_forces), q0, v0, scenario.duration, h, lambda i, t, q, v, a: states.append((q, v, a))
+    )
+    flat = GearForces(gear_model, forces.runway, scenario.ambient_temperature)
+    tupled = GearForces(gear_model, forces.runway, scenario.ambient_temperature)
+    model, data = gear_model.model, gear_model.data
+
+    def outputs(f: GearForces) -> list[np.ndarray]:
+        return [f.tau, f.fext_array, f.force_lag, f._lag_input, f._wheel_out, f.strut_out, f._armature]
+
+    for i, (q, v, _) in enumerate(states):
+        if i > 0:
+            for f in (flat, tupled):
+                f.advance(h)
+                f.implicit_strut_damping(h)
+                f.previous_acceleration[:] = states[i - 1][2]
+        flat.evaluate(q, v)
+        got = [x.copy() for x in outputs(flat)]
+        pin.forwardKinematics(model, data, q, v)
+        kernels.gear_forces(
+            q, v, tupled.tau, tupled._placements, tupled._velocities, tupled.fext_array,
+            tupled.take_relaxation_step(), tupled.arrays, tupled.implicit,
+        )  # fmt: skip
+        for a, b in zip(got, outputs(tupled), strict=True):
+            assert a.tobytes() == b.tobytes()
+    assert flat.normal_force.max() > 1e5 and np.abs(flat.force_lag).max() > 0.1
+
+
 def test_log3_matches_pinocchio():
     rng = np.random.default_rng(1)
     for angle in (0.0, 1e-7, 1e-3, 0.3, 2.5):

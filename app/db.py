@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import select
 from collections.abc import Callable, Iterable, Iterator
 from datetime import UTC, datetime
 from functools import lru_cache
@@ -11,12 +12,13 @@ from typing import TYPE_CHECKING, Any, TypeVar, cast
 
 import orjson
 from sqlalchemy import CursorResult, DateTime, Dialect, Engine, MetaData, create_engine, event, make_url
+from sqlalchemy.exc import DBAPIError, DisconnectionError
 from sqlalchemy.orm import DeclarativeBase, Session, sessionmaker
 from sqlalchemy.sql.dml import UpdateBase
 from sqlalchemy.types import TypeDecorator
 
 from app.config import get_settings
-from app.read_cache import track_writes
+from app.read_cache import READ_ONLY, track_writes
 
 if TYPE_CHECKING:
     from alembic.config import Config
@@ -128,7 +130,50 @@ def make_engine(url: str) -> Engine:
             cursor.close()
 
         return engine
-    return create_engine(url, pool_pre_ping=True, **json_options, **pool_options())
+    if make_url(url).get_dialect().driver != "psycopg":  # another driver: a ping at every checkout
+        return create_engine(url, pool_pre_ping=True, **json_options, **pool_options())
+    engine = create_engine(url, pool_recycle=POOL_RECYCLE_S, **json_options, **pool_options())
+    event.listen(engine, "checkout", _refuse_closed_by_server)
+    _keep_long_statement_conversions()
+    return engine
+
+
+#: psycopg keeps a query's conversion to PostgreSQL's numbered placeholders (a regular-expression pass over the
+#: text) only for queries up to ``psycopg._queries.MAX_CACHED_STATEMENT_LENGTH`` long (4,096 characters); the
+#: fatigue reads' statements are ~7 kB and were converted anew at every execution (0.15-0.35 ms CPU of a 1.5 ms
+#: read). Statements the read path runs must stay within this (tests/app/test_db_reads.py)
+PSYCOPG_CACHED_STATEMENT_LENGTH = 16384
+
+
+def _keep_long_statement_conversions() -> None:
+    """Raise psycopg's limit to :data:`PSYCOPG_CACHED_STATEMENT_LENGTH` (a module constant psycopg reads at each
+    execution; its cache holds the latest 128 queries, so at most 2 MB; queries with more than 50 parameters, the
+    bulk inserts, stay uncached)."""
+    from psycopg import _queries
+
+    _queries.MAX_CACHED_STATEMENT_LENGTH = max(_queries.MAX_CACHED_STATEMENT_LENGTH, PSYCOPG_CACHED_STATEMENT_LENGTH)
+
+
+#: a pooled PostgreSQL connection older than this is replaced at its next checkout, s (one a firewall or NAT
+#: dropped silently, without a FIN, is then never older than this; the read retry of :func:`run_read` covers the rest)
+POOL_RECYCLE_S = 1800
+
+
+def _refuse_closed_by_server(dbapi_connection: Any, _record: ConnectionPoolEntry, _proxy: object) -> None:
+    """Pool checkout (PostgreSQL): refuse a connection the server has closed, so the pool opens a new one, without
+    a round trip (in place of ``pool_pre_ping``, which cost every request a ``SELECT 1`` and the ``BEGIN`` before
+    it). An idle connection's socket has nothing to read: a server that restarts or terminates the backend sends its
+    FATAL error and closes, so the socket is readable (or already gone). A false alarm (an asynchronous notice)
+    costs a reconnection, never an error."""
+    pgconn = dbapi_connection.pgconn
+    try:
+        poller = select.poll()
+        poller.register(pgconn.socket, select.POLLIN)
+        closed = bool(poller.poll(0))
+    except Exception:  # noqa: BLE001 - psycopg raises OperationalError once the connection is closed
+        closed = True
+    if closed:
+        raise DisconnectionError("the server closed this connection")
 
 
 @lru_cache
@@ -152,6 +197,7 @@ def clear_caches() -> None:
         get_engine().dispose()
     get_settings.cache_clear()
     get_engine.cache_clear()
+    get_read_engine.cache_clear()
     get_sessionmaker.cache_clear()
 
 
@@ -159,6 +205,31 @@ def run_in_session(function: Callable[..., T], *args: Any) -> T:
     """``function(session, *args)`` in a session of its own, closed (connection returned) before this returns."""
     with get_sessionmaker()() as session:
         return function(session, *args)
+
+
+@lru_cache
+def get_read_engine() -> Engine:
+    """:func:`get_engine` for reads, on the same pool: PostgreSQL connections in autocommit while checked out, so a
+    read is its statements alone (no ``BEGIN``, and nothing to roll back when the connection is returned: psycopg
+    sends no ``ROLLBACK`` outside a transaction); each statement sees the data committed when it starts. SQLite's
+    driver already runs a ``SELECT`` outside a transaction, so there it is the engine itself."""
+    engine = get_engine()
+    return engine if engine.dialect.name == "sqlite" else engine.execution_options(isolation_level="AUTOCOMMIT")
+
+
+def run_read(function: Callable[..., T], *args: Any) -> T:
+    """``function(session, *args)`` for a read-only request: a session of :func:`get_read_engine` (a write through
+    the session raises; SQL run on its connection is not checked), closed before this returns; run once more on a
+    new connection when the first one turns out to have been closed by the server (PostgreSQL restarted between the
+    checkout's check and the statement)."""
+    for attempt in (1, 2):
+        with get_sessionmaker()(bind=get_read_engine(), info={READ_ONLY: True}) as session:
+            try:
+                return function(session, *args)
+            except DBAPIError as error:
+                if attempt == 2 or not error.connection_invalidated:
+                    raise
+    raise AssertionError("unreachable")
 
 
 def rows_matched(session: Session, statement: UpdateBase) -> int:

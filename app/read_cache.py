@@ -61,6 +61,9 @@ MAX_KEPT_BYTES = 32 * 1024 * 1024
 UNREAD_TABLES = frozenset({"api_keys", "worker_heartbeats"})
 #: the session marker of a transaction that wrote
 _WROTE = "gearlife_wrote"
+#: the session marker of a read-only request's session (:func:`app.db.run_read`: autocommit, so a write would not
+#: wait for a commit): a write through one (flushed or executed by the session) raises
+READ_ONLY = "gearlife_read_only"
 
 log = logging.getLogger(__name__)
 
@@ -95,6 +98,11 @@ def track_writes(sessions: sessionmaker[Session]) -> None:
     """Bump the data version after each commit of a session from ``sessions`` that wrote (flushed ORM changes or
     executed an INSERT, UPDATE or DELETE) to a table a kept answer may show (not :data:`UNREAD_TABLES`)."""
 
+    @event.listens_for(sessions, "before_flush")
+    def _flushing(session: Session, _context: object, _instances: object) -> None:
+        if session.info.get(READ_ONLY) and (session.new or session.dirty or session.deleted):
+            raise RuntimeError("a read-only session does not write")
+
     @event.listens_for(sessions, "after_flush")
     def _flushed(session: Session, _context: object) -> None:
         rows = [*session.new, *session.dirty, *session.deleted]  # still as before the flush
@@ -104,8 +112,11 @@ def track_writes(sessions: sessionmaker[Session]) -> None:
     @event.listens_for(sessions, "do_orm_execute")
     def _executed(state: ORMExecuteState) -> None:
         table = getattr(getattr(state.statement, "table", None), "name", None)
-        if (state.is_insert or state.is_update or state.is_delete) and table not in UNREAD_TABLES:
-            state.session.info[_WROTE] = True
+        if state.is_insert or state.is_update or state.is_delete:
+            if state.session.info.get(READ_ONLY):
+                raise RuntimeError("a read-only session does not write")
+            if table not in UNREAD_TABLES:
+                state.session.info[_WROTE] = True
 
     @event.listens_for(sessions, "after_commit")
     def _committed(session: Session) -> None:

@@ -14,7 +14,7 @@ from starlette.concurrency import run_in_threadpool
 from app.auth.gate import principal_of, unauthorized
 from app.auth.service import Principal
 from app.config import get_settings
-from app.db import get_session, run_in_session
+from app.db import get_session, run_read
 from app.problems import Problem
 
 T = TypeVar("T")
@@ -43,15 +43,16 @@ def _slotted_session(_slot: Annotated[None, Depends(_session_slot, scope="functi
 
 
 #: the request's session, in a session slot: closed as soon as the route function returns (before the response is
-#: serialised); opening and closing it cost a thread hop each, besides the route's (see :func:`in_session`)
+#: serialised); opening and closing it cost a thread hop each, besides the route's (see :func:`in_read_session`)
 SessionDep = Annotated[Session, Depends(_slotted_session, scope="function")]
 
 
-async def in_session(function: Callable[..., T], *args: object) -> T:
-    """``function(session, *args)`` in one worker thread with a session of its own, opened and closed there, in a
-    session slot as :data:`SessionDep` takes: for a read route that is a coroutine, one thread hop instead of three."""
+async def in_read_session(function: Callable[..., T], *args: object) -> T:
+    """``function(session, *args)`` of a read route (no writes: :func:`app.db.run_read`, autocommit on PostgreSQL)
+    in one worker thread with a session of its own, opened and closed there, in a session slot as
+    :data:`SessionDep` takes: for a read route that is a coroutine, one thread hop instead of three."""
     async with session_slots():
-        return await run_in_threadpool(run_in_session, function, *args)
+        return await run_in_threadpool(run_read, function, *args)
 
 
 def require_scope(*scopes: str) -> Callable[..., Awaitable[Principal]]:

@@ -6,7 +6,7 @@ from typing import Annotated, Literal
 
 from fastapi import APIRouter, Query, Request, Response
 
-from app.auth.dependencies import Reader, in_session
+from app.auth.dependencies import Reader, in_read_session
 from app.config import get_settings
 from app.fatigue import service
 from app.fatigue.schemas import ComponentFatigue, FatigueHistoryPoint, GearFatigue
@@ -22,19 +22,19 @@ router = APIRouter(prefix="/v1", tags=["fatigue"], responses=problem_responses(4
 @router.get("/components/{component_id}/fatigue", response_model=ComponentFatigue)
 async def component_fatigue(component_id: PathId, principal: Reader) -> Response:
     """Fatigue index, D_LG, governing hot spot and plane, remaining flight cycles and certified life of a component."""
-    return json_response(await in_session(service.component_fatigue, principal.operator_id, component_id))
+    return json_response(await in_read_session(service.component_fatigue, principal.operator_id, component_id))
 
 
 @router.get("/components/{component_id}/fatigue/history", response_model=Page[FatigueHistoryPoint])
 async def fatigue_history(component_id: PathId, principal: Reader, page: Pagination, request: Request) -> Response:
     """The fatigue index after each counted landing, against flight cycles and touchdown time."""
-    return await in_session(service.history_page, principal.operator_id, component_id, page, request)
+    return await in_read_session(service.history_page, principal.operator_id, component_id, page, request)
 
 
 @router.get("/aircraft/{aircraft_id}/gears/{position}/fatigue", response_model=GearFatigue)
 async def gear_fatigue(aircraft_id: PathId, position: GearPositionName, principal: Reader) -> Response:
     """The component fitted at a gear position now and its fatigue (``component_id`` null when empty)."""
-    return json_response(await in_session(service.gear_fatigue, principal.operator_id, aircraft_id, position))
+    return json_response(await in_read_session(service.gear_fatigue, principal.operator_id, aircraft_id, position))
 
 
 @router.get("/fleet/gears", response_model=Page[GearFatigue])
@@ -96,4 +96,4 @@ async def fleet_gears(
         descending=order == "desc",
     )
     values.update(service.fatigue_parameters(principal.operator_id))
-    return await in_session(page_response, query, values, page, request, service.gear_of)
+    return await in_read_session(page_response, query, values, page, request, service.gear_of)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter, Depends, Request, Response, status
 
-from app.auth.dependencies import Admin, Reader, SessionDep, in_session
+from app.auth.dependencies import Admin, Reader, SessionDep, in_read_session
 from app.fields import PathId, QueryId, RegistrationFilter, TextFilter
 from app.fleet import service
 from app.fleet.schemas import (
@@ -55,7 +55,9 @@ async def list_aircraft(
     aircraft_type: TextFilter = None,
 ) -> Response:
     """The operator's aircraft, filtered by exact registration or type."""
-    return await in_session(service.aircraft_page, principal.operator_id, registration, aircraft_type, page, request)
+    return await in_read_session(
+        service.aircraft_page, principal.operator_id, registration, aircraft_type, page, request
+    )
 
 
 @router.get("/aircraft/{aircraft_id}", response_model=AircraftDetail)
@@ -155,7 +157,7 @@ def add_log_card_entry(
 @router.get("/components/{component_id}/log-card", response_model=LogCardRead)
 async def get_log_card(component_id: PathId, principal: Reader) -> Response:
     """History (corrections included, each marked with what supersedes it), current installation and CSN."""
-    return json_response(await in_session(service.get_log_card, principal.operator_id, component_id))
+    return json_response(await in_read_session(service.get_log_card, principal.operator_id, component_id))
 
 
 @router.get("/log-card-entries", response_model=Page[LogCardEntryRead])

@@ -20,9 +20,11 @@ the machine's load; it is given with the read cache off (every answer computed) 
 Goal (issues 7 and 10): p99 <= 50 ms at 50 clients, not growing with the flights. Prints a table and writes
 ``bench/results/api.json``.
 
-The load generator is a small keep-alive HTTP/1.1 client on asyncio streams (a full HTTP client would
-spend more CPU than the server on this 2-core machine); it shares the cores with the server, so the
-figures are a lower bound on what the server alone would do. Loopback only, bounded in time.
+The load generator is a small keep-alive HTTP/1.1 client on asyncio streams on uvloop, one process (a full HTTP
+client would spend more CPU than the server on this 2-core machine); it shares the cores with the server, so the
+figures are a lower bound on what the server alone would do. Each cell reports the CPU per request of the load
+generator, of the API processes and (PostgreSQL) of the database backends serving them, read from ``/proc``: how
+the shared cores were spent. Loopback only, bounded in time.
 """
 
 from __future__ import annotations
@@ -44,6 +46,8 @@ from typing import Any
 
 import httpx
 import numpy as np
+import psutil
+import uvloop
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -90,9 +94,69 @@ async def client_loop(
         writer.close()
 
 
-def measure(port: int, paths: list[str], key: str, clients: int, seconds: float) -> dict[str, float]:
+def process_cpu_s(pids: list[int]) -> dict[int, float]:
+    """User + system CPU seconds of each live process of ``pids`` so far (its own, not its children's)."""
+    seconds = {}
+    for pid in pids:
+        try:
+            times = psutil.Process(pid).cpu_times()
+        except psutil.Error:  # gone (a pooled connection closed, a worker restarted)
+            continue
+        seconds[pid] = times.user + times.system
+    return seconds
+
+
+class ServerCpu:
+    """CPU time of the API's processes (the uvicorn parent and its workers) and, on PostgreSQL, of the database's
+    backends serving the API (every backend connected to the bench's database but this reader's), read from
+    ``/proc`` around a cell: the server's share of the shared cores, apart from the load generator's."""
+
+    def __init__(self, api_pid: int, database_url: str | None) -> None:
+        self.api_pid = api_pid
+        self.engine = None
+        if database_url is not None:
+            from app.db import make_engine
+
+            self.engine = make_engine(database_url)
+
+    def _pids(self) -> tuple[list[int], list[int]]:
+        parent = psutil.Process(self.api_pid)
+        api = [self.api_pid, *(child.pid for child in parent.children(recursive=True))]
+        backends: list[int] = []
+        if self.engine is not None:
+            from sqlalchemy import text
+
+            with self.engine.connect() as connection:
+                backends = list(
+                    connection.execute(
+                        text(
+                            "SELECT pid FROM pg_stat_activity WHERE datname = current_database() "
+                            "AND pid <> pg_backend_pid()"
+                        )
+                    ).scalars()
+                )
+        return api, backends
+
+    def sample(self) -> tuple[dict[int, float], dict[int, float]]:
+        api, backends = self._pids()
+        return process_cpu_s(api), process_cpu_s(backends)
+
+    @staticmethod
+    def spent(before: dict[int, float], after: dict[int, float]) -> float:
+        """CPU seconds between two samples (a process started between them counts from zero)."""
+        return sum(seconds - before.get(pid, 0.0) for pid, seconds in after.items())
+
+    def close(self) -> None:
+        if self.engine is not None:
+            self.engine.dispose()
+
+
+def measure(
+    port: int, paths: list[str], key: str, clients: int, seconds: float, server: ServerCpu | None = None
+) -> dict[str, float]:
     """Latency and throughput of ``clients`` connections each sending GETs of ``paths`` in turn (each client
-    starting at its own place) for ``seconds``."""
+    starting at its own place) for ``seconds``; with ``server``, the CPU per request of the load generator (this
+    process), the API processes and the database backends."""
     requests = [f"GET {path} HTTP/1.1\r\nHost: 127.0.0.1\r\n{HEADER}: {key}\r\n\r\n".encode() for path in paths]
     latencies: list[float] = []
     errors: list[int] = []
@@ -106,15 +170,24 @@ def measure(port: int, paths: list[str], key: str, clients: int, seconds: float)
         )
         return time.perf_counter() - start
 
-    elapsed = asyncio.run(run())
+    before = server.sample() if server is not None else None
+    client_started = time.process_time()
+    elapsed = uvloop.run(run())  # the event loop the server runs on too
+    client_s = time.process_time() - client_started
+    after = server.sample() if server is not None else None
     ms = np.array(latencies) * 1000
-    return {
+    cell = {
         "requests": len(ms),
         "errors": len(errors),
         "p50_ms": float(np.percentile(ms, 50)),
         "p99_ms": float(np.percentile(ms, 99)),
         "throughput_rps": len(ms) / elapsed,
+        "client_cpu_ms_per_request": client_s / len(ms) * 1000,
     }
+    if before is not None and after is not None:
+        cell["api_cpu_ms_per_request"] = ServerCpu.spent(before[0], after[0]) / len(ms) * 1000
+        cell["db_cpu_ms_per_request"] = ServerCpu.spent(before[1], after[1]) / len(ms) * 1000
+    return cell
 
 
 def pairs(session: Any, statement: Any) -> dict[Any, Any]:
@@ -539,16 +612,18 @@ def main() -> None:
                 cpu_ms[flights] = cpu_per_request(paths, key)
                 port = free_port()
                 api = start_api(env, port, workers)
+                server = ServerCpu(api.pid, None if url.startswith("sqlite") else url)
                 try:
                     for name, path in paths.items():
                         measure(port, path, key, 10, 0.5)  # warm up every process
                         for clients in CLIENTS:
                             load = load_average()
-                            cell = measure(port, path, key, clients, seconds)
+                            cell = measure(port, path, key, clients, seconds, server)
                             rows.append(
                                 {"flights": flights, "endpoint": name, "clients": clients, "load_1min": load, **cell}
                             )
                 finally:
+                    server.close()
                     api.send_signal(signal.SIGTERM)
                     api.wait(30)
         finally:
@@ -567,7 +642,7 @@ def main() -> None:
     )
     print(
         f"{'flights':>7} {'endpoint':<52} {'clients':>7} {'load':>5} {'req':>6} {'err':>4} {'p50 ms':>7} {'p99 ms':>7} "
-        f"{'req/s':>6} {'p99/base':>8} {'p99/1k':>6}  goal p99<={P99_GOAL_MS:g} ms at 50"
+        f"{'req/s':>6} {'p99/base':>8} {'p99/1k':>6} {'CPU ms/req client api db':>24}  goal p99<={P99_GOAL_MS:g} ms at 50"
     )
     for r in rows:
         verdict = ("PASS" if r["p99_ms"] <= P99_GOAL_MS else "NOT MET") if r["clients"] == 50 else ""
@@ -579,7 +654,8 @@ def main() -> None:
         print(
             f"{r['flights']:>7} {r['endpoint']:<52} {r['clients']:>7} {r['load_1min']:>5.1f} {r['requests']:>6} "
             f"{r['errors']:>4} {r['p50_ms']:>7.1f} {r['p99_ms']:>7.1f} {r['throughput_rps']:>6.0f} "
-            f"{r['p99_vs_baseline']:>8.2f} {growth}  {verdict}"
+            f"{r['p99_vs_baseline']:>8.2f} {growth} {r['client_cpu_ms_per_request']:>10.2f} "
+            f"{r['api_cpu_ms_per_request']:>6.2f} {r['db_cpu_ms_per_request']:>6.2f}  {verdict}"
         )
     print(
         f"\nCPU ms per request, in-process, one client ({'SQLite included' if url.startswith('sqlite') else 'PostgreSQL not included'}); "

@@ -309,12 +309,21 @@ def record_band(session: Session, claim: Claim, records: list[GearBandRecord]) -
         .distinct()
     )
     # the components are read again once locked: a recompute (a swap, a correction) that committed meanwhile may
-    # have moved the flight's landings to another component, whose refresh could not see this job's rows
-    locked: set[int] = set()
-    while not (components := set(session.scalars(counted_on).all())) <= locked:
-        lock_components(session, sorted(components - locked))
-        locked |= components
-    refresh_component_bands(session, locked, versions)
+    # have moved the flight's landings to another component, whose refresh could not see this job's rows. Then
+    # the locks are given back (savepoint) and all taken again in id order, as every writer takes them: locking
+    # a lower id after a higher one could deadlock. SQLite: the job already holds the database's write lock.
+    wanted = set(session.scalars(counted_on).all())
+    postgresql = session.get_bind().dialect.name == "postgresql"
+    while True:
+        savepoint = session.begin_nested() if postgresql else None
+        lock_components(session, sorted(wanted))
+        found = set(session.scalars(counted_on).all())
+        if found <= wanted:
+            break
+        if savepoint is not None:
+            savepoint.rollback()  # releases the row locks taken since the savepoint
+        wanted |= found
+    refresh_component_bands(session, wanted, versions)
 
 
 def band_digest(records: list[GearBandRecord]) -> dict[str, Any]:

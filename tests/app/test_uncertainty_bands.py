@@ -9,6 +9,7 @@ every landing, times a landing's own scatter); the truth is this test's own sums
 from __future__ import annotations
 
 import threading
+import time
 from datetime import timedelta
 
 import numpy as np
@@ -244,6 +245,23 @@ def test_a_component_without_band_rows_has_a_null_band(fleet: Fleet, client, ten
     )
 
 
+def band_record(landing: ObservedLanding):
+    """What ``compute_band`` gives for MLG-L of ``landing`` (5 samples), for a band job's record step."""
+    from app.uncertainty import service as bands
+
+    return bands.GearBandRecord(
+        key=bands.GearKey(landing.id, 0, "MLG-L"),
+        samples=5,
+        failed_samples=0,
+        nominal_damage=1e-6,
+        damage=[1e-6 * f for f in (0.7, 1.3, 0.95, 1.1, 0.85)],
+        peaks={"Fz": [1e5] * 5},
+        peak_bands={"Fz": {"p5": 1e5, "p50": 1e5, "p95": 1e5}},
+        damage_ratio_band={"p5": 0.7, "p50": 0.95, "p95": 1.3},
+        cpu_s=1.0,
+    )
+
+
 def test_a_band_job_racing_a_swap_recompute_leaves_the_new_components_band_complete(
     db_session, operator_factory, settings, reconfigure, monkeypatch
 ):
@@ -268,21 +286,7 @@ def test_a_band_job_racing_a_swap_recompute_leaves_the_new_components_band_compl
         add_band(fleet, landings[i], 1e-6, seed=i)
     fleet.sync(first)
     refresh(fleet, first)
-    # landing 3's band job: its record step, with the band row of landing 3 (what compute_band gives)
-    versions = current_versions()
-    config = bands.band_config(versions)
-    record = bands.GearBandRecord(
-        key=bands.GearKey(landings[3].id, 0, "MLG-L"),
-        samples=5,
-        failed_samples=0,
-        nominal_damage=1e-6,
-        damage=[1e-6 * f for f in (0.7, 1.3, 0.95, 1.1, 0.85)],
-        peaks={"Fz": [1e5] * 5},
-        peak_bands={"Fz": {"p5": 1e5, "p50": 1e5, "p95": 1e5}},
-        damage_ratio_band={"p5": 0.7, "p50": 0.95, "p95": 1.3},
-        cpu_s=1.0,
-    )
-    assert config is not None
+    record = band_record(landings[3])  # landing 3's band job: its record step
 
     # meanwhile a swap between landings 2 and 3 is entered and its recompute runs and commits
     swap_at = T0 + timedelta(hours=2, minutes=30)
@@ -321,3 +325,73 @@ def test_a_band_job_racing_a_swap_recompute_leaves_the_new_components_band_compl
         bands.refresh_component_bands(session, [second.id], current_versions())
         session.commit()
     assert stored == band(second)
+
+
+def test_a_band_job_that_finds_a_lower_component_after_locking_takes_its_locks_again_in_order(
+    db_session, operator_factory, settings, reconfigure, monkeypatch
+):
+    """The swap's recompute moves the band job's landing to a component of lower id after the job has locked the
+    old one, while another writer holds the new one and waits for the old one: the job gives its lock back and
+    takes both in id order, so neither deadlocks (before, PostgreSQL aborted one of the two)."""
+    from app.db import get_sessionmaker
+    from app.processing.fatigue import lock_components
+    from app.processing.jobs import Claim
+    from app.processing.service import record_recompute
+    from app.uncertainty import service as bands
+
+    if db_session.bind.dialect.name != "postgresql":
+        pytest.skip("row locks: PostgreSQL (SQLite serialises the writers)")
+    reconfigure(uncertainty_samples=5)
+    fleet = Fleet(db_session, operator_factory().id, settings.resolved_storage_dir)
+    second, first = fleet.component("S2"), fleet.component("S1")  # the component swapped in has the lower id
+    fleet.entry(first, "install", T0 - timedelta(days=1), 0)
+    landings = [fleet.landing(i) for i in range(4)]
+    fleet.sync(first)
+    swap_at = T0 + timedelta(hours=2, minutes=30)
+    fleet.entry(first, "remove", swap_at, 3)
+    fleet.entry(second, "install", swap_at, 3)
+    real_lock = bands.lock_components
+    calls: list[list[int]] = []
+    other_writer: list[str] = []
+    holding_second = threading.Event()
+
+    def writer() -> None:  # holds the new component, then wants the old one
+        try:
+            with get_sessionmaker()() as other:
+                lock_components(other, [second.id])
+                holding_second.set()
+                lock_components(other, [first.id])
+                other.commit()
+            other_writer.append("committed")
+        except Exception as exc:  # noqa: BLE001 - the outcome is what the test checks
+            other_writer.append(type(exc).__name__)
+
+    def lock_then_race(session, ids):
+        calls.append(list(ids))
+        if len(calls) == 1:  # the recompute of the swap commits before the job's first lock ...
+
+            def recompute() -> None:
+                with get_sessionmaker()() as other:
+                    record_recompute(other, Claim(0, None, None, fleet.operator_id, 1), [first.id, second.id])
+                    other.commit()
+
+            thread = threading.Thread(target=recompute)
+            thread.start()
+            thread.join(30)
+            real_lock(session, ids)
+            racer = threading.Thread(target=writer, daemon=True)  # ... and the other writer starts after it
+            racer.start()
+            assert holding_second.wait(10)
+            time.sleep(0.3)  # let it block on the old component's lock
+            return
+        real_lock(session, ids)
+
+    monkeypatch.setattr(bands, "lock_components", lock_then_race)
+    with get_sessionmaker()() as session:
+        bands.record_band(session, Claim(0, landings[3].flight_id, None, None, 1), [band_record(landings[3])])
+        session.commit()
+    deadline = time.monotonic() + 10
+    while not other_writer and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert other_writer == ["committed"]
+    assert calls[:2] == [[first.id], sorted([first.id, second.id])]  # given back, then taken again in order

@@ -285,19 +285,22 @@ def refresh_life_counters(
     """Cycles since new (log card + landings counted after its latest reading), certified life
     remaining, and which of it and the fatigue remaining flight cycles governs; the cycles the log card
     counts since induction and, of those, the landings no counted file covers (read summaries).
-    ``stints``: the component's (:func:`app.fleet.service.component_stints`)."""
-    component = session.get_one(Component, state_row.component_id)
-    card = component_cycles(session, component, stints)
-    mine = (
-        DamageContribution.component_id == component.id,
-        DamageContribution.model_version == state_row.model_version,
-    )
-    if card.as_of is None:
-        after_reading = up_to_reading = session.scalar(select(func.count()).where(*mine)) or 0
-    else:
-        after = func.count().filter(DamageContribution.touchdown_at > card.as_of)
-        counted, after_reading = session.execute(select(func.count(), after).where(*mine)).one()
-        up_to_reading = counted - after_reading
+    ``stints``: the component's (:func:`app.fleet.service.component_stints`). The component's damage rows must
+    be flushed; the state row's new values are left to the session's next flush, so a sync that has just set
+    its streaming state writes the row with one UPDATE."""
+    with session.no_autoflush:  # reads the log card and the flushed damage rows only
+        component = session.get_one(Component, state_row.component_id)
+        card = component_cycles(session, component, stints)
+        mine = (
+            DamageContribution.component_id == component.id,
+            DamageContribution.model_version == state_row.model_version,
+        )
+        if card.as_of is None:
+            after_reading = up_to_reading = session.scalar(select(func.count()).where(*mine)) or 0
+        else:
+            after = func.count().filter(DamageContribution.touchdown_at > card.as_of)
+            counted, after_reading = session.execute(select(func.count(), after).where(*mine)).one()
+            up_to_reading = counted - after_reading
     state_row.log_card_cycles = card.cycles_since_new - component.cycles_since_new_at_induction
     state_row.landings_without_data = max(0, state_row.log_card_cycles - up_to_reading)
     csn = card.cycles_since_new + after_reading
@@ -309,7 +312,6 @@ def refresh_life_counters(
         state_row.remaining_cycles, state_row.governing_limit = fatigue, "fatigue"
     else:
         state_row.remaining_cycles, state_row.governing_limit = float(certified), "certified_life"
-    session.flush()
 
 
 def coverage(landings: int) -> dict[str, Any]:

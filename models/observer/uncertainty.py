@@ -1,14 +1,17 @@
 """Monte Carlo over parameter uncertainty: P5/P50/P95 bands of the observed loads (issue 9, beyond the paper).
 
-The uncertainty specification (``data/uncertainty_v2_1.json``, :func:`load_uncertainty_specification`) gives,
+The uncertainty specification (``data/uncertainty_v2_2.json``, :func:`load_uncertainty_specification`) gives,
 per parameter, the range of the true value's deviation from what the observer assumes: gear flexibility,
 strut gas temperature, spring and damping laws, tyre friction, stiffness and damping, accelerometer
-position, channel biases, gross weight and CG; and the observer's own structural error per load component
-(``observer_error``, ``"error_of": "observer"``: measured against the base model with every parameter exact),
-a factor on each sample's observed loads (:meth:`ParameterSample.with_observer_error`). Version 1
-(``data/uncertainty_v1.json``) had only the parameters: its bands held the true Mz peak and damage in fewer
-than 90 % of the study's landings, the observer's own error being outside them (models/observer/README.md).
-Version 2.0 (``data/uncertainty_v2.json``) stated that error as measured on observer-1.4, 2.1 on observer-1.5.
+position, channel biases, gross weight and CG; and the observer's own structural error (``"error_of":
+"observer"``): ``observer_error``, a factor per force and moment component on each sample's observed loads, and
+``observer_error_lever``, a lever (m) on the peak vertical load added to a moment whose error is of its own size
+(My) (:meth:`ParameterSample.with_observer_error`). Version 1 (``data/uncertainty_v1.json``) had only the
+parameters: its bands held the true Mz peak and damage in fewer than 90 % of the study's landings, the
+observer's own error being outside them (models/observer/README.md). Version 2.0 (``data/uncertainty_v2.json``)
+stated that error as the P95 of the ideal error on observer-1.4, 2.1 (``data/uncertainty_v2_1.json``) on
+observer-1.6; 2.2 derives its ranges from the band coverage on calibration scenarios
+(``bench/uncertainty_calibration.py``) and replaces 2.1's My factor, which spanned both signs, by the lever.
 :func:`observe_uncertainty` observes a flight once with the
 nominal parameters and once per drawn :class:`ParameterSample`; the QAR channels are decoded and checked
 once and reused by every sample (per sample only the gear forces, the Pinocchio model for that mass/CG,
@@ -47,11 +50,18 @@ from models.gear.definition import GearDefinition, GearParameters
 from models.observer.channels import read_channels
 from models.observer.definition import DATA_DIR, AircraftDefinition
 from models.observer.observation import check_options, observe_channels
-from models.observer.result import GearLoads, ObservedLanding, ObservedLoads, ObserverError, ObserverOptions
+from models.observer.result import (
+    GearLoads,
+    ObservedLanding,
+    ObservedLoads,
+    ObserverError,
+    ObserverOptions,
+    load_peaks,
+)
 
 #: the shipped specification (its coverage on the accuracy study: models/observer/README.md, "Coverage of the
 #: shipped specification")
-DEFAULT_UNCERTAINTY = DATA_DIR / "uncertainty_v2_1.json"
+DEFAULT_UNCERTAINTY = DATA_DIR / "uncertainty_v2_2.json"
 FORMAT = "gearlife-observer-uncertainty"
 #: nominal coverage of a prediction band (P5 to P95)
 BAND_COVERAGE = 0.9
@@ -61,6 +71,12 @@ AXES = ("x", "y", "z")
 LOAD_COMPONENTS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 #: the parameter of the observer's own structural error, per load component (a factor on the observed loads)
 OBSERVER_ERROR = "observer_error"
+#: the observer's own error on a moment as a lever e (m) on the gear's peak vertical load: ``e x |Fz|max`` added to
+#: the moment's history (``kind`` offset): an additive term for a moment whose error is of its own size (My, the
+#: spin-axis moment of free-rolling wheels, ~1 N m), where a factor spanning both signs breaks a same-sign peak
+OBSERVER_ERROR_LEVER = "observer_error_lever"
+#: the load components an ``observer_error_lever`` may add to
+LEVER_COMPONENTS = ("Mx", "My", "Mz")
 
 
 @dataclass(frozen=True)
@@ -125,9 +141,12 @@ def uncertainty_specification_from_dict(document: dict[str, Any]) -> Uncertainty
         if "channels" in entry:
             components = {c: (r["low"], r["high"], r["unit"]) for c, r in entry["channels"].items()}
         elif "components" in entry:  # per axle-load component
-            unknown = set(entry["components"]) - set(LOAD_COMPONENTS)
+            allowed = LEVER_COMPONENTS if name == OBSERVER_ERROR_LEVER else LOAD_COMPONENTS
+            unknown = set(entry["components"]) - set(allowed)
             if unknown:
                 raise ObserverError(f"uncertainty specification: {name}: unknown load component(s) {sorted(unknown)}")
+            if name == OBSERVER_ERROR_LEVER and kind != "offset":
+                raise ObserverError(f"uncertainty specification: {name}.kind must be 'offset' (a lever in m)")
             components = {c: (r["low"], r["high"], r.get("unit", "")) for c, r in entry["components"].items()}
         elif entry.get("axes") == 3:
             components = {a: (entry["low"], entry["high"], entry.get("unit", "")) for a in AXES}
@@ -237,16 +256,25 @@ class ParameterSample:
 
     def with_observer_error(self, observed: ObservedLoads) -> ObservedLoads:
         """``observed`` with each gear's loads (axle frame and body axes) and peaks times this sample's
-        ``observer_error`` factor of each load component (unchanged without one)."""
+        ``observer_error`` factor of each load component, then, on each moment with an ``observer_error_lever``
+        e (m), plus the constant ``e x |Fz|max`` (the gear's scaled peak vertical load in the axle frame; the same
+        constant in body axes; that component's peak is the new history's); unchanged without either."""
         factors = np.array([self.scale(f"{OBSERVER_ERROR}.{c}") for c in LOAD_COMPONENTS])
-        if np.all(factors == 1.0):
+        levers = np.array([self.offset(f"{OBSERVER_ERROR_LEVER}.{c}") for c in LOAD_COMPONENTS])
+        if np.all(factors == 1.0) and not np.any(levers):
             return observed
+        fz = LOAD_COMPONENTS.index("Fz")
+        levered = [c for c, e in zip(LOAD_COMPONENTS, levers) if e != 0.0]
 
         def scaled(gear: GearLoads) -> GearLoads:
+            axle_load, body = gear.axle_load * factors, gear.axle_load_body * factors
             peaks = {c: (value * factors[LOAD_COMPONENTS.index(c)], t) for c, (value, t) in gear.peaks.items()}
-            return dataclasses.replace(
-                gear, axle_load=gear.axle_load * factors, axle_load_body=gear.axle_load_body * factors, peaks=peaks
-            )
+            if levered and axle_load.size:
+                shift = levers * float(np.abs(axle_load[:, fz]).max())
+                axle_load, body = axle_load + shift, body + shift
+                new = load_peaks(gear.time, axle_load)
+                peaks.update({c: new[c] for c in levered})
+            return dataclasses.replace(gear, axle_load=axle_load, axle_load_body=body, peaks=peaks)
 
         landings = [
             dataclasses.replace(landing, gears={p: scaled(g) for p, g in landing.gears.items()})

@@ -53,9 +53,9 @@ def test_the_shipped_specification_is_the_one_whose_coverage_is_reported(spec):
     assert reported == [(spec.version, DEFAULT_UNCERTAINTY.name)]
     history = [
         load_uncertainty_specification(DEFAULT_UNCERTAINTY.parent / f)
-        for f in ("uncertainty_v1.json", "uncertainty_v2.json")
+        for f in ("uncertainty_v1.json", "uncertainty_v2.json", "uncertainty_v2_1.json")
     ]
-    assert [h.version for h in history] == ["1.0", "2.0"]
+    assert [h.version for h in history] == ["1.0", "2.0", "2.1"]
     assert all(tuple(map(int, h.version.split("."))) < tuple(map(int, spec.version.split("."))) for h in history)
 
 
@@ -73,9 +73,18 @@ def test_specification_lists_every_parameter_of_issue_9(spec):
         "gross_weight",
         "center_of_gravity",
         "observer_error",
+        "observer_error_lever",
     }
-    assert "observer_error" not in spec.truth_parameters and len(spec.truth_parameters) == len(spec.parameters) - 1
-    assert [v.key for v in spec.only("observer_error").values] == [f"observer_error.{c}" for c in LOAD_COMPONENTS]
+    own = {"observer_error", "observer_error_lever"}  # the observer's own error: no property of the truth
+    assert not own & set(spec.truth_parameters) and len(spec.truth_parameters) == len(spec.parameters) - 2
+    # My (of its own size) has the additive lever, not a factor spanning both signs
+    assert [v.key for v in spec.only("observer_error").values] == [
+        f"observer_error.{c}" for c in LOAD_COMPONENTS if c != "My"
+    ]
+    assert [(v.key, v.kind) for v in spec.only("observer_error_lever").values] == [
+        ("observer_error_lever.My", "offset")
+    ]
+    assert all(v.low > 0 for v in spec.only("observer_error").values)  # every factor keeps the sign
     assert [v.key for v in spec.only("imu_position").values] == ["imu_position.x", "imu_position.y", "imu_position.z"]
     with pytest.raises(ObserverError, match="unknown parameter"):
         spec.only("wing_flex")
@@ -174,6 +183,40 @@ def test_observer_error_scales_each_load_component_of_a_sample():
                 "format": "gearlife-observer-uncertainty",
                 "format_version": 1,
                 "parameters": {"observer_error": {"kind": "scale", "components": {"Fq": {"low": 1, "high": 1}}}},
+            }
+        )
+
+
+def test_observer_error_lever_adds_the_peak_vertical_load_times_the_lever_to_a_moment():
+    """My + e |Fz|max, after the factors (Fz x 1.1 here): a constant shift, so a same-sign peak moves by it and
+    never flips; the other components and their peaks as the factors leave them."""
+    loads = np.array([[1.0, 2.0, 100.0, 4.0, -0.5, 6.0], [1.0, 2.0, -300.0, 4.0, 0.25, 6.0]])
+    gear = GearLoads("MLG-L", np.array([0.0, 0.1]), loads, 2.0 * loads, {"Fz": (-300.0, 0.1), "My": (-0.5, 0.0)})
+    landing = ObservedLanding(1.0, False, {"MLG-L": gear}, 1.5, 1.2, 60_000.0, 0.9)
+    observed = ObservedLoads([landing], [], {}, "v", "sha")
+    sample = ParameterSample({"observer_error.Fz": 1.1, "observer_error_lever.My": 0.002})
+    changed = sample.with_observer_error(observed).landings[0].gears["MLG-L"]
+    shift = 0.002 * 330.0
+    expected = loads * np.array([1.0, 1.0, 1.1, 1.0, 1.0, 1.0])
+    expected[:, 4] += shift
+    np.testing.assert_allclose(changed.axle_load, expected)
+    np.testing.assert_allclose(changed.axle_load_body[:, 4], 2.0 * loads[:, 4] + shift)
+    assert changed.peaks["Fz"] == pytest.approx((-330.0, 0.1))
+    assert changed.peaks["My"] == pytest.approx((0.25 + shift, 0.1))
+    with pytest.raises(ObserverError, match="load component"):
+        uncertainty_specification_from_dict(
+            {
+                "format": "gearlife-observer-uncertainty",
+                "format_version": 1,
+                "parameters": {"observer_error_lever": {"kind": "offset", "components": {"Fz": {"low": 0, "high": 1}}}},
+            }
+        )
+    with pytest.raises(ObserverError, match="offset"):
+        uncertainty_specification_from_dict(
+            {
+                "format": "gearlife-observer-uncertainty",
+                "format_version": 1,
+                "parameters": {"observer_error_lever": {"kind": "scale", "components": {"My": {"low": 0, "high": 1}}}},
             }
         )
 

@@ -35,13 +35,16 @@ import os
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
     os.environ[_var] = "1"
 
+import contextlib  # noqa: E402
 import copy  # noqa: E402
+import functools  # noqa: E402
 import json  # noqa: E402
 import math  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from multiprocessing import Pool  # noqa: E402
 from pathlib import Path  # noqa: E402
+from typing import Any  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -203,6 +206,26 @@ def run_scenario(job: tuple[int, dict, int]) -> dict:
     return out
 
 
+def damage_holds(job: tuple) -> bool:
+    """Does the damage band of one gear landing hold the true damage, each sample's loads times ``factors`` (n, 6)
+    and its My plus ``e`` (n,) x its peak |Fz|."""
+    loads, true_damage, factors, e = job
+    fatigue = _fatigue()
+    damage = []
+    for s, sample in enumerate(loads):
+        if sample is None:
+            continue
+        changed = sample * factors[s]
+        changed[:, MY] += e[s] * np.abs(changed[:, FZ]).max()
+        damage.append(study.gear_damage(fatigue, changed))
+    return prediction_band(damage).holds(true_damage)
+
+
+@functools.cache
+def _fatigue() -> FatigueModel:
+    return FatigueModel(HotSpotSet.load())
+
+
 def unit_draws(base: dict, samples: int, seed: int, index: int) -> dict[str, np.ndarray]:
     """The uniform numbers U (n,) the specification's draw gives each observer-error term of one scenario."""
     unit = layout(base, dict.fromkeys(FACTOR_COMPONENTS, 0.0), 0.0)
@@ -287,31 +310,30 @@ def main() -> None:
     chosen = [e for e, cov in curves[LEVER_COMPONENT].items() if cov >= target]
     lever = chosen[0] if chosen else math.nan
 
-    # the damage band with the derived terms (reported, not tuned), and without them
-    fatigue = FatigueModel(HotSpotSet.load())
-
-    def damage_coverage(widths: dict[str, float], lev: float) -> float:
-        holds = []
+    # the damage band with the derived terms (reported, not tuned), and without them; in the processes
+    def damage_jobs(widths: dict[str, float], lev: float) -> list[tuple]:
+        jobs = []
         for r, p in cases:
             g, u = r["gears"][p], draws[r["index"]]
             factors = np.ones((study.MC_SAMPLES, 6))
             for c in FACTOR_COMPONENTS:
                 factors[:, AXLE_LOAD_COMPONENTS.index(c)] = factor(u[f"{OBSERVER_ERROR}.{c}"], widths[c])
             e = -lev + (lev - -lev) * u[f"{OBSERVER_ERROR_LEVER}.{LEVER_COMPONENT}"]
-            damage = []
-            for s, loads in enumerate(g["loads"]):
-                if loads is None:
-                    continue
-                changed = loads * factors[s]
-                changed[:, MY] += e[s] * np.abs(changed[:, FZ]).max()
-                damage.append(study.gear_damage(fatigue, changed))
-            holds.append(prediction_band(damage).holds(g["true_damage"]))
-        return coverage(holds)
+            jobs.append((g["loads"], g["true_damage"], factors, e))
+        return jobs
 
-    damage = {
-        "off": damage_coverage(dict.fromkeys(FACTOR_COMPONENTS, 0.0), 0.0),
-        "derived": damage_coverage(half_widths, lever) if math.isfinite(lever) else math.nan,
-    }
+    def damage_coverage(pool: Any, widths: dict[str, float], lev: float) -> float:
+        jobs = damage_jobs(widths, lev)
+        return coverage(pool.map(damage_holds, jobs, chunksize=4) if pool else [damage_holds(j) for j in jobs])
+
+    off = dict.fromkeys(FACTOR_COMPONENTS, 0.0)
+    derived = math.isfinite(lever) and all(math.isfinite(h) for h in half_widths.values())
+    context: Any = Pool(args.processes) if args.processes > 1 else contextlib.nullcontext()
+    with context as pool:
+        damage = {
+            "off": damage_coverage(pool, off, 0.0),
+            "derived": damage_coverage(pool, half_widths, lever) if derived else math.nan,
+        }
     load = os.getloadavg()
     print(
         f"{len(results)} scenarios (seed {args.seed}), {n} gear landings, {study.MC_SAMPLES} samples, "

@@ -143,3 +143,29 @@ def test_psycopg_keeps_the_conversion_of_every_read_statement(settings) -> None:
     assert max(lengths) <= PSYCOPG_CACHED_STATEMENT_LENGTH
     if get_engine().dialect.name == "postgresql":
         assert _queries.MAX_CACHED_STATEMENT_LENGTH >= PSYCOPG_CACHED_STATEMENT_LENGTH
+
+
+def test_read_statements_get_prepared_across_requests(settings, tenant) -> None:
+    """psycopg prepares a statement on a connection after five executions, but forgets the count at each ROLLBACK:
+    reads in a transaction each (rolled back on return) never got a statement prepared, so PostgreSQL planned the
+    7 kB fatigue statement at every read. Reads in autocommit get it prepared (fails with run_in_session)."""
+    from app.db import get_engine, run_in_session, run_read
+    from app.fatigue import service
+    from app.problems import Problem
+
+    if get_engine().dialect.name != "postgresql":
+        pytest.skip("PostgreSQL prepared statements")
+
+    def read(session) -> int:
+        try:
+            service.component_fatigue(session, tenant.operator_id, 1)
+        except Problem:  # no such component: the statement ran all the same
+            pass
+        prepared = text(  # the fatigue statement (joins imputed_damage_rates), not this query
+            "SELECT count(*) FROM pg_prepared_statements "
+            "WHERE strpos(statement, 'imputed_damage_rates') > 0 AND strpos(statement, 'pg_prepared_statements') = 0"
+        )
+        return session.connection().execute(prepared).scalar_one()
+
+    assert max(run_in_session(read) for _ in range(30)) == 0  # the transactional path: never prepared
+    assert max(run_read(read) for _ in range(30)) >= 1

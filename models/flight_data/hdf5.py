@@ -273,14 +273,14 @@ def check_structure(f: h5py.File, limits: ReadLimits) -> None:
 # ---------------------------------------------------------------- attributes
 
 
-def _attribute_value(attribute: h5py.h5a.AttrID, dtype: np.dtype) -> Any:
+def _attribute_value(attribute: h5py.h5a.AttrID, dtype: np.dtype, shape: tuple[int, ...] | None) -> Any:
     """The value of an open attribute of numpy type ``dtype`` (its ``attribute.dtype``), read as h5py's
     ``AttributeManager.__getitem__`` reads it (h5py 3, ``_hl/attrs.py``: ``Empty`` for a null dataspace, a
     top-level array type as extra dimensions, variable-length strings decoded, a scalar unwrapped), without
-    opening it and converting its datatype a second time (tests check it against h5py's on every kind)."""
+    opening it and converting its datatype a second time (tests check it against h5py's on every kind). ``shape``:
+    ``attribute.shape``, already read."""
     import h5py
 
-    shape = attribute.shape
     if shape is None:
         return h5py.Empty(dtype)
     memory_type = h5py.h5t.py_create(dtype)
@@ -311,7 +311,7 @@ def _attribute(oid: h5py.h5o.ObjectID, key: str, where: str, limits: ReadLimits)
     dtype = attribute.dtype
     if h5py.check_dtype(vlen=dtype) is not None and shape not in ((), (1,)):
         raise _Refused(f"{where}: attribute {key!r} must be one value, got shape {shape}")
-    value = _attribute_value(attribute, dtype)
+    value = _attribute_value(attribute, dtype, shape)
     if isinstance(value, h5py.Empty):
         raise _Refused(f"{where}: attribute {key!r} is empty")
     if isinstance(value, str | bytes) and len(value) > limits.max_attribute_bytes:  # variable-length text
@@ -410,8 +410,9 @@ def _series(f: h5py.File, limits: ReadLimits, notes: list[str], mapping: Paramet
             or data.dtype.itemsize > 8
         ):
             raise FlightDataError(f"{where}/data must be a 1-D numeric dataset")
+        shape = data.shape
         if mask is not None and (
-            not isinstance(mask, DatasetID) or mask.shape != data.shape or mask.dtype.kind not in "biu"
+            not isinstance(mask, DatasetID) or mask.shape != shape or mask.dtype.kind not in "biu"
         ):
             raise FlightDataError(f"{where}/mask must be a boolean dataset shaped like data")
         resolved = mapping.resolve(name, _text(group, "units", where, limits))
@@ -421,7 +422,7 @@ def _series(f: h5py.File, limits: ReadLimits, notes: list[str], mapping: Paramet
             frequency=_number(group, "frequency", where, limits),
             offset=_number(group, "supf_offset", where, limits, 0.0),
             units=resolved.units or "",
-            samples=int(data.shape[0]),
+            samples=int(shape[0]),
             values_mapping=states if states is not None else resolved.values_mapping,
         )
         out.append(_Series(header.name, data, mask, header))
@@ -429,23 +430,23 @@ def _series(f: h5py.File, limits: ReadLimits, notes: list[str], mapping: Paramet
     return out
 
 
-def _samples(dataset: h5py.h5d.DatasetID) -> np.ndarray:
-    """Every sample of a 1-D dataset, in its own dtype (``Dataset[()]``)."""
+def _samples(dataset: h5py.h5d.DatasetID, shape: tuple[int, ...] | None = None) -> np.ndarray:
+    """Every sample of a dataset (of ``shape``, when known), in its own dtype (``Dataset[()]``)."""
     import h5py
 
-    array = np.empty(dataset.shape, dtype=dataset.dtype)
+    array = np.empty(dataset.shape if shape is None else shape, dtype=dataset.dtype)
     dataset.read(h5py.h5s.ALL, h5py.h5s.ALL, array)
     return array
 
 
-def _verify(dataset: h5py.h5d.DatasetID, block: int = 0) -> None:
-    """Decode every sample of a 1-D dataset, ``block`` samples at a time (memory bounded), keeping none."""
+def _verify(dataset: h5py.h5d.DatasetID, size: int, block: int = 0) -> None:
+    """Decode every sample of a 1-D dataset of ``size`` samples, ``block`` at a time (memory bounded), keeping
+    none."""
     import h5py
 
     block = block or VERIFY_BLOCK_SAMPLES
-    (size,) = dataset.shape
     if size <= block:
-        _samples(dataset)
+        _samples(dataset, (size,))
         return
     space = dataset.get_space()
     buffer = np.empty((block,), dtype=dataset.dtype)
@@ -532,11 +533,13 @@ def _read(
                     flight.add(
                         Parameter(
                             name=s.name,
-                            data=np.asarray(_samples(s.data), dtype=np.float64),
+                            data=np.asarray(_samples(s.data, (s.header.samples,)), dtype=np.float64),
                             frequency=s.header.frequency,
                             offset=s.header.offset,
                             units=s.header.units,
-                            mask=None if s.mask is None else np.asarray(_samples(s.mask), dtype=bool),
+                            mask=None
+                            if s.mask is None
+                            else np.asarray(_samples(s.mask, (s.header.samples,)), dtype=bool),
                             values_mapping=s.header.values_mapping,
                         )
                     )
@@ -544,7 +547,7 @@ def _read(
             header = FlightHeader(attributes=attributes, stated_duration=duration, notes=notes)
             for s in series:
                 for dataset in (s.data, s.mask) if s.mask is not None else (s.data,):
-                    _verify(dataset)
+                    _verify(dataset, s.header.samples)
                 header.parameters[s.name] = s.header
             return header
         except FlightDataError:

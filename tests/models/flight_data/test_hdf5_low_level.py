@@ -70,7 +70,7 @@ def test_an_attribute_reads_as_h5py_reads_it(tmp_path, kind):
     with h5py.File(path, "r") as f:
         for owner in (f, f["series/Pitch"]):
             attribute = h5py.h5a.open(owner.id, b"x")
-            got, want = reader._attribute_value(attribute, attribute.dtype), owner.attrs["x"]
+            got, want = reader._attribute_value(attribute, attribute.dtype, attribute.shape), owner.attrs["x"]
             assert _same(got, want), (got, want)
 
 

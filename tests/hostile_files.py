@@ -9,8 +9,10 @@ server secret...), so a reader that followed them would show its content.
 
 from __future__ import annotations
 
+import ctypes
 import pickle
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import h5py
@@ -112,6 +114,78 @@ def _external_link(target: str) -> Callable[[Path], object]:
     return lambda victim: h5py.ExternalLink(str(victim), target)
 
 
+#: a filter id libhdf5 does not have built in (a plugin's): it runs, as an identity, only while a file is built
+LINK_FILTER = 32015
+
+
+def _hdf5_library() -> ctypes.CDLL:
+    """The libhdf5 h5py runs on (loaded in this process), for the calls h5py does not wrap."""
+    for line in Path("/proc/self/maps").read_text().splitlines():
+        path = line.split()[-1]
+        if "/libhdf5" in path and "libhdf5_hl" not in path:
+            return ctypes.CDLL(path)
+    raise RuntimeError("libhdf5 is not loaded")
+
+
+@contextmanager
+def _identity_filter(filter_id: int) -> Iterator[ctypes.CDLL]:
+    """``filter_id`` registered with libhdf5 as a filter that changes nothing, unregistered on leaving."""
+    signature = ctypes.CFUNCTYPE(
+        ctypes.c_size_t,
+        ctypes.c_uint,
+        ctypes.c_size_t,
+        ctypes.POINTER(ctypes.c_uint),
+        ctypes.c_size_t,
+        ctypes.POINTER(ctypes.c_size_t),
+        ctypes.POINTER(ctypes.c_void_p),
+    )
+
+    class FilterClass(ctypes.Structure):  # H5Z_class2_t
+        _fields_ = [
+            ("version", ctypes.c_int),
+            ("id", ctypes.c_int),
+            ("encoder_present", ctypes.c_uint),
+            ("decoder_present", ctypes.c_uint),
+            ("name", ctypes.c_char_p),
+            ("can_apply", ctypes.c_void_p),
+            ("set_local", ctypes.c_void_p),
+            ("filter", signature),
+        ]
+
+    library = _hdf5_library()
+    library.H5Pset_filter.argtypes = [ctypes.c_int64, ctypes.c_int, ctypes.c_uint, ctypes.c_size_t, ctypes.c_void_p]
+    identity = signature(lambda _flags, _n, _values, size, _buffer_size, _buffer: size)
+    assert library.H5Zregister(ctypes.byref(FilterClass(1, filter_id, 1, 1, b"identity", None, None, identity))) >= 0
+    try:
+        yield library
+    finally:
+        library.H5Zunregister(ctypes.c_int(filter_id))
+
+
+def _filtered_links(library: ctypes.CDLL, plist: h5py.h5p.PropID) -> h5py.h5p.PropID:
+    assert library.H5Pset_filter(plist.id, LINK_FILTER, 0, 0, None) >= 0  # mandatory
+    return plist
+
+
+def _filtered_group(f: h5py.File, _: Path, library: ctypes.CDLL) -> None:
+    _pitch(f)
+    gcpl = _filtered_links(library, h5py.h5p.create(h5py.h5p.GROUP_CREATE))
+    group = h5py.Group(h5py.h5g.create(f["series"].id, b"Filtered", gcpl=gcpl))
+    for i in range(20):  # dense link storage (a fractal heap, whose blocks go through the filter)
+        group.create_group(f"x{i}")
+
+
+def _filtered_root(f: h5py.File, _: Path, _library: ctypes.CDLL) -> None:
+    _pitch(f)
+    for i in range(20):
+        f.create_group(f"x{i}")
+
+
+#: builders of files whose link storage is filtered (by :data:`LINK_FILTER`, registered while :func:`build` runs):
+#: the filtered group is /series/Filtered, or the root (the file creation property list's filter)
+_LINK_FILTER_BUILDERS = {_filtered_group: False, _filtered_root: True}
+
+
 def refused_corpus(victim: Path) -> dict[str, tuple[Builder, str]]:
     """name -> (builder, fragment of the 422 message)."""
     external = "external raw storage are refused"
@@ -149,6 +223,8 @@ def refused_corpus(victim: Path) -> dict[str, tuple[Builder, str]]:
             references,
         ),
         "reference-in-compound": (_dataset(shape=(1,), dtype=compound_ref), references),
+        "filtered-group-links": (_filtered_group, "/series/Filtered: groups with filtered link storage are refused"),
+        "filtered-root-links": (_filtered_root, "/: groups with filtered link storage are refused"),
         "reference-cycle": (_cycle_with_reference, references),
         "deep-nesting": (_deep, "nested deeper than"),
         "chunk-bomb": (_chunk_bomb, "chunks of 33554432 bytes"),
@@ -206,6 +282,16 @@ def accepted_corpus(marker: Path) -> dict[str, tuple[Builder, Callable[[dict], b
 
 def build(path: Path, builder: Builder, victim: Path) -> bytes:
     """Write one corpus file at ``path`` and return its bytes."""
+    if builder in _LINK_FILTER_BUILDERS:
+        with _identity_filter(LINK_FILTER) as library:
+            fcpl = h5py.h5p.create(h5py.h5p.FILE_CREATE)
+            if _LINK_FILTER_BUILDERS[builder]:
+                _filtered_links(library, fcpl)
+            fapl = h5py.h5p.create(h5py.h5p.FILE_ACCESS)
+            fapl.set_libver_bounds(h5py.h5f.LIBVER_LATEST, h5py.h5f.LIBVER_LATEST)
+            with h5py.File(h5py.h5f.create(str(path).encode(), h5py.h5f.ACC_TRUNC, fcpl=fcpl, fapl=fapl)) as f:
+                builder(f, victim, library)  # type: ignore[call-arg]
+        return path.read_bytes()
     with h5py.File(path, "w", libver="latest") as f:  # dense attribute storage: attributes beyond 64 kB
         builder(f, victim)
     return path.read_bytes()

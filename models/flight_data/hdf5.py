@@ -9,7 +9,9 @@ Layout (FDA ``hdfaccess/file.py``): one group per parameter ``/series/<Name>/`` 
 Safety: before any sample or attribute value is read, every object reachable from the root is
 checked (:func:`check_structure`): only hard links (no soft, external or user-defined link), no
 dataset with external raw storage or a virtual layout, only the gzip/shuffle/fletcher32 filters
-libhdf5 has built in (an unknown filter id would make libhdf5 load a plugin), no object or region
+libhdf5 has built in (an unknown filter id would make libhdf5 load a plugin), no group (the root
+included) whose link storage is filtered (libhdf5 would look for the filter's plugin when the
+group's links are listed, before any check of the filter could run), no object or region
 reference in any datatype (looked for twice: by the HDF5 datatype class and by h5py's numpy dtype), bounded
 object count, depth, attributes per object and chunk size.
 So the HDF5 library never opens a second file. Error messages are gearlife's own, never
@@ -45,10 +47,12 @@ FDA_DATASET_KWARGS = {"compression": "gzip", "compression_opts": 6}
 MAX_STATES, MAX_STATE_LENGTH = 256, 64
 #: version of :func:`check_structure`'s rules (raise it when they change): a file recorded as having passed
 #: this version (at upload) is not walked again when it is read
-STRUCTURE_CHECK_VERSION = 1
+STRUCTURE_CHECK_VERSION = 2  # 2: groups with filtered link storage refused
 #: samples decoded per block when verifying a dataset without holding it in memory
 VERIFY_BLOCK_SAMPLES = 1 << 20
 UNREADABLE = "unreadable HDF5 file (corrupt, truncated or not HDF5)"
+#: an object header's filter pipeline message (HDF5 message type 0x000B), as a bit of ``ObjInfo.hdr.mesg.present``
+_PIPELINE_MESSAGE = 1 << 0x000B
 _H5_ERRORS = (OSError, KeyError, ValueError, TypeError, RuntimeError, AttributeError, IndexError)
 
 
@@ -232,6 +236,15 @@ def _links(group: h5py.h5g.GroupID) -> list[tuple[bytes, int]]:
     return links
 
 
+def _check_group(info: h5py.h5o.ObjInfo, where: str) -> None:
+    """Refuse a group whose links are stored through a filter pipeline (any group creation property list, the
+    file's for the root, may set one for its dense link storage): listing its links would run the pipeline, and
+    for a filter libhdf5 lacks it searches the plugin directories and loads libraries from them. Checked from the
+    object header, before the group's links are listed; h5py writes no such group."""
+    if info.hdr.mesg.present & _PIPELINE_MESSAGE:
+        raise _Refused(f"{where}: groups with filtered link storage are refused")
+
+
 def check_structure(f: h5py.File, limits: ReadLimits) -> None:
     """Refuse a file with anything that makes libhdf5 open another file or decode without bound.
 
@@ -242,7 +255,9 @@ def check_structure(f: h5py.File, limits: ReadLimits) -> None:
 
     root = f.id
     stack: list[tuple[h5py.h5g.GroupID, str, int]] = [(root, "", 0)]
-    _check_attributes(root, h5o.get_info(root).num_attrs, "/", limits)
+    root_info = h5o.get_info(root)
+    _check_group(root_info, "/")
+    _check_attributes(root, root_info.num_attrs, "/", limits)
     seen: set[tuple[int, int]] = set()
     while stack:
         group, path, depth = stack.pop()
@@ -263,6 +278,7 @@ def check_structure(f: h5py.File, limits: ReadLimits) -> None:
             if info.type == h5o.TYPE_GROUP:
                 if depth + 1 > limits.max_depth:
                     raise _Refused(f"{where}: groups nested deeper than {limits.max_depth}")
+                _check_group(info, where)
                 stack.append((oid, where, depth + 1))
             elif info.type == h5o.TYPE_DATASET:
                 _check_dataset(oid, where, limits)

@@ -229,10 +229,15 @@ def _check_named_type(type_id: h5py.h5t.TypeID, where: str) -> None:
     _check_dtype(dtype, where)
 
 
-def _links(group: h5py.h5g.GroupID) -> list[tuple[bytes, int]]:
-    """Name and type of every link of ``group``, in one pass."""
+def _links(group: h5py.h5g.GroupID, budget: int) -> list[tuple[bytes, int]]:
+    """Name and type of every link of ``group``, in one pass; the listing stops after ``budget`` + 1 links."""
     links: list[tuple[bytes, int]] = []
-    group.links.iterate(lambda raw, info: links.append((raw, info.type)), info=True)
+
+    def visit(raw: bytes, info: h5py.h5l.LinkInfo) -> bool | None:
+        links.append((raw, info.type))
+        return True if len(links) > budget else None  # anything but None stops h5py's iteration
+
+    group.links.iterate(visit, info=True)
     return links
 
 
@@ -259,9 +264,14 @@ def check_structure(f: h5py.File, limits: ReadLimits) -> None:
     _check_group(root_info, "/")
     _check_attributes(root, root_info.num_attrs, "/", limits)
     seen: set[tuple[int, int]] = set()
+    listed = 0
     while stack:
         group, path, depth = stack.pop()
-        for raw, link_type in _links(group):
+        links = _links(group, limits.max_links - listed)
+        listed += len(links)
+        if listed > limits.max_links:
+            raise _Refused(f"more than {limits.max_links} HDF5 links")
+        for raw, link_type in links:
             where = f"{path}/{raw.decode('utf-8', 'replace')}"
             if link_type != h5l.TYPE_HARD:
                 kind = {h5l.TYPE_SOFT: "soft", h5l.TYPE_EXTERNAL: "external"}.get(link_type, "user-defined")

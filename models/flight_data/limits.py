@@ -28,6 +28,9 @@ class ReadLimits:
     max_decompressed_bytes: int = 1 << 30
     #: HDF5 groups + datasets + named datatypes reachable from the root
     max_objects: int = 50_000
+    #: HDF5 links listed by the structure walk, all groups together (hard links to one object count each time: the
+    #: object bound alone let a file of 8 million links to one dataset be listed whole, 1 GB of names and ~90 s)
+    max_links: int = 100_000
     #: HDF5 group nesting below the root (FDA layout: /series/<Name>/data is 3)
     max_depth: int = 8
     #: attributes on one HDF5 object

@@ -66,3 +66,21 @@ def test_object_count_is_bounded(tmp_path):
     assert len(read_flight_header(path).parameters) == 40
     with pytest.raises(FlightDataError, match="more than 50 HDF5 objects"):
         read_flight_header(path, limits=ReadLimits(max_objects=50))
+
+
+def test_link_count_is_bounded_with_hard_links_to_one_object(tmp_path):
+    """Links, not only objects, are bounded: many hard links to one dataset make one object."""
+    import h5py
+    import numpy as np
+
+    path = tmp_path / "links.h5"
+    with h5py.File(path, "w", libver="latest") as f:
+        g = f.create_group("series/Pitch")
+        g.create_dataset("data", data=np.zeros(4))
+        g.attrs.update({"frequency": 1.0, "units": "deg"})
+        aliases = f.create_group("aliases")
+        for i in range(300):
+            aliases[str(i)] = g["data"]
+    assert list(read_flight_header(path).parameters) == ["Pitch"]
+    with pytest.raises(FlightDataError, match="more than 200 HDF5 links"):
+        read_flight_header(path, limits=ReadLimits(max_objects=50, max_links=200))

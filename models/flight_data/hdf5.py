@@ -373,6 +373,10 @@ def root_attributes(f: h5py.File, limits: ReadLimits) -> tuple[dict[str, Any], l
     attributes: dict[str, Any] = {}
     notes: list[str] = []
     for key in f.attrs:
+        if isinstance(key, bytes):  # h5py gives a name that is not UTF-8 as bytes
+            name = attribute_name(key.decode("utf-8", "replace"))
+            notes.append(f"file attribute {name!r} left out: its name is not UTF-8")
+            continue
         name = attribute_name(key)
         try:
             value = _attribute(f.id, key, "/", limits)
@@ -422,6 +426,9 @@ def _series(f: h5py.File, limits: ReadLimits, notes: list[str], mapping: Paramet
     for raw in list(series):  # the high-level Group's order (it iterates this identifier)
         name: Any = _decoded_name(raw)
         where = f"/series/{name}"
+        if isinstance(name, bytes):
+            notes.append(f"parameter {raw.decode('utf-8', 'replace')!r}: its name is not UTF-8, skipped")
+            continue
         group = h5py.h5o.open(series, raw)
         if not isinstance(group, GroupID):
             raise FlightDataError(f"{where} must be a group")

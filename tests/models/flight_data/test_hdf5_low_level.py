@@ -140,3 +140,24 @@ def test_each_reference_check_alone_refuses_references(tmp_path, monkeypatch, na
     monkeypatch.setattr(reader, off, lambda *_: None)
     with pytest.raises(FlightDataError, match=message):
         read_flight_header(path)
+
+
+def test_names_that_are_not_utf8_are_left_out_with_a_note(tmp_path):
+    """A root attribute or a parameter named in another encoding (h5py gives such names as bytes) is left out with a
+    note; the file is read (it was refused whole as unreadable)."""
+    path = tmp_path / "latin1.h5"
+    with h5py.File(path, "w") as f:
+        series = f.create_group("series")
+        for raw in (b"Pitch", b"P\xe9tch"):
+            group = h5py.Group(h5py.h5g.create(series.id, raw))
+            group.create_dataset("data", data=np.linspace(0.0, 5.0, 32))
+            group.attrs.update({"frequency": 8.0, "supf_offset": 0.0, "units": "deg"})
+        f.attrs[b"caf\xe9"] = 1.0
+        f.attrs["tailmark"] = "D-AGLA"
+    header = read_flight_header(path)
+    assert list(header.parameters) == ["Pitch"]
+    assert header.attributes == {"tailmark": "D-AGLA"}
+    assert any("P\ufffdtch" in note and "not UTF-8" in note for note in header.notes), header.notes
+    assert any("caf\ufffd" in note and "not UTF-8" in note for note in header.notes), header.notes
+    flight = reader.read_hdf5(path)
+    assert list(flight.parameters) == ["Pitch"] and flight.attributes == {"tailmark": "D-AGLA"}

@@ -19,7 +19,10 @@ the private database is created from) and ``GEARLIFE_BENCH_BROKER`` (a Redis URL
 defaults, so engineers sharing a server do not share a Redis db. Prints a table and writes
 ``bench/results/pipeline.json``.
 
-    .venv/bin/python bench/pipeline.py [--flights 16] [--workers 1 2] [--backend auto|postgres|sqlite]
+    .venv/bin/python bench/pipeline.py [--flights 16] [--workers 1 2] [--repeats 1] [--backend auto|postgres|sqlite]
+
+``--repeats N`` runs the worker counts in turn N times (1, 2, 1, 2, ...) and prints every run and the median per
+worker count: on a shared machine one run of a few seconds can be off by 1.5x.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ import argparse
 import json
 import os
 import secrets
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -370,6 +374,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--flights", type=int, default=16, help="synthetic flights per throughput run (2 warm up)")
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--repeats", type=int, default=1, help="throughput runs per worker count, in turn")
     parser.add_argument("--skip-throughput", action="store_true")
     parser.add_argument("--skip-profile", action="store_true", help="no per-stage profile of the worker's job")
     parser.add_argument("--backend", choices=("auto", "postgres", "sqlite"), default="auto")
@@ -394,15 +399,24 @@ def main() -> None:
 
     if not args.skip_throughput:
         paths = synth_flights(args.flights)
-        runs = [throughput(paths, n, postgres) for n in args.workers]
+        runs = []
+        for repeat in range(args.repeats):
+            for n in args.workers:
+                runs.append({"repeat": repeat, "load_average": os.getloadavg(), **throughput(paths, n, postgres)})
         results["throughput"] = runs
+        medians = {n: statistics.median(r["flights_per_min"] for r in runs if r["workers"] == n) for n in args.workers}
+        results["median_flights_per_min"] = medians
         print(f"\nthroughput, end to end (upload -> observer -> damage -> results), {backend}")
-        print(f"{'workers':>8} {'flights':>8} {'seconds':>9} {'flights/min':>12} {'vs 1 worker':>12}")
+        print(f"{'workers':>8} {'flights':>8} {'seconds':>9} {'flights/min':>12} {'vs first':>9} {'load':>6}")
         for run in runs:
-            ratio = run["flights_per_min"] / runs[0]["flights_per_min"]
+            first = next(r for r in runs if r["repeat"] == run["repeat"])  # the same round's first worker count
+            ratio = run["flights_per_min"] / first["flights_per_min"]
             print(
-                f"{run['workers']:>8} {run['flights']:>8} {run['seconds']:>9.1f} {run['flights_per_min']:>12.1f} {ratio:>11.2f}x"
+                f"{run['workers']:>8} {run['flights']:>8} {run['seconds']:>9.1f} {run['flights_per_min']:>12.1f}"
+                f" {ratio:>8.2f}x {run['load_average'][0]:>6.1f}"
             )
+        if args.repeats > 1:
+            print("median flights/min: " + ", ".join(f"{n} worker(s) {m:.1f}" for n, m in medians.items()))
 
     out = RESULTS / "pipeline.json"
     out.write_text(json.dumps(results, indent=2, default=str) + "\n")

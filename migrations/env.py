@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from alembic import context
-from sqlalchemy import Connection
+from sqlalchemy import Connection, event
 
 from app.config import get_settings
 from app.db import UTCDateTime, make_engine
@@ -41,8 +41,13 @@ def run_migrations_online() -> None:
             if sqlite:  # a batch rebuild drops the old table: with foreign keys on, that nulls or deletes referrers
                 connection.exec_driver_sql("PRAGMA foreign_keys=OFF")
                 connection.commit()  # end SQLAlchemy's autobegun transaction so Alembic's own one commits
+                transactional_sqlite(connection)
             context.configure(
-                connection=connection, target_metadata=metadata, render_as_batch=True, render_item=render_item
+                connection=connection,
+                target_metadata=metadata,
+                render_as_batch=True,
+                render_item=render_item,
+                transactional_ddl=True,  # SQLite too (transactional_sqlite): every migration in one transaction
             )
             with context.begin_transaction():
                 context.run_migrations()
@@ -50,6 +55,15 @@ def run_migrations_online() -> None:
                     check_foreign_keys(connection)
     finally:
         engine.dispose()
+
+
+def transactional_sqlite(connection: Connection) -> None:
+    """Make the migrations' transaction a real one on SQLite, DDL included: the driver (pysqlite) begins a
+    transaction only before an INSERT, UPDATE or DELETE and runs DDL before that outside any, and Alembic commits
+    each SQLite migration on its own; so :func:`check_foreign_keys` raised after everything was committed. Here the
+    driver begins nothing and SQLAlchemy's begin sends ``BEGIN`` (the engine is this run's own)."""
+    connection.connection.driver_connection.isolation_level = None  # type: ignore[union-attr]
+    event.listen(connection, "begin", lambda conn: conn.exec_driver_sql("BEGIN"))
 
 
 def check_foreign_keys(connection: Connection) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pytest
 from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
 from sqlalchemy import inspect
@@ -265,3 +266,37 @@ def test_downgrade_past_0005_and_0003_keeps_jobs_and_key_references(db_session, 
     assert references() == (key_id, key_id, (flight.id, "ingest"))
     upgrade_database(settings.database_url)
     assert references() == (key_id, key_id, (flight.id, PROCESS_FLIGHT))
+
+
+def test_sqlite_migration_leaving_a_dangling_foreign_key_is_rolled_back(db_session, operator_factory, settings):
+    """SQLite: the foreign-key check after the migrations refuses them and nothing of them stays (the revision and
+    the schema as before). Alembic commits each SQLite migration on its own (no transactional DDL), so the check
+    used to raise after they had all been committed."""
+    from alembic import command
+    from alembic.script import ScriptDirectory
+    from sqlalchemy import inspect, text
+
+    from app.db import alembic_config, get_engine
+
+    if get_engine().dialect.name != "sqlite":
+        pytest.skip("the check is SQLite's (PostgreSQL enforces foreign keys in its DDL)")
+    config = alembic_config(settings.database_url)
+    head = ScriptDirectory.from_config(config).get_current_head()
+    from app.fleet.tables import Aircraft
+
+    operator = operator_factory()
+    db_session.add(Aircraft(operator_id=operator.id, registration="D-ADNG", msn="1", aircraft_type="A320"))
+    db_session.commit()
+    db_session.close()
+    with get_engine().connect() as connection:  # an aircraft of a missing operator, as a faulty migration leaves it
+        connection.exec_driver_sql("PRAGMA foreign_keys=OFF")
+        connection.execute(text("UPDATE aircraft SET operator_id = operator_id + 1000"))
+        connection.commit()
+        connection.exec_driver_sql("PRAGMA foreign_keys=ON")
+    columns = {c["name"] for c in inspect(get_engine()).get_columns("flight_files")}
+    with pytest.raises(RuntimeError, match="dangling foreign keys"):
+        command.downgrade(config, "-1")
+    get_engine().dispose()
+    with get_engine().connect() as connection:
+        assert connection.exec_driver_sql("SELECT version_num FROM alembic_version").scalar_one() == head
+    assert {c["name"] for c in inspect(get_engine()).get_columns("flight_files")} == columns

@@ -323,6 +323,16 @@ def _attribute_value(attribute: h5py.h5a.AttrID, dtype: np.dtype, shape: tuple[i
     return array
 
 
+def _nested_variable_length(dtype: np.dtype, vlen: Any) -> bool:
+    """A variable-length string or sequence below the top level of an attribute's type (a compound member, an
+    array's or a sequence's base; ``vlen``: ``h5py.check_dtype(vlen=dtype)``). Its storage size counts 16 bytes per
+    such element whatever it holds, and every element may name the same large heap object: 500 members naming one
+    8 MB string, in an 8 MB file, decode to 4 GB. No attribute gearlife stores is of such a type."""
+    if dtype.names is not None or dtype.subdtype is not None:
+        return dtype.hasobject
+    return vlen is not None and vlen not in (str, bytes) and np.dtype(vlen).hasobject
+
+
 def _attribute(oid: h5py.h5o.ObjectID, key: str, where: str, limits: ReadLimits) -> Any:
     """Value of attribute ``key`` of the object ``oid`` (None if absent); its size is checked before it is read."""
     import h5py
@@ -335,8 +345,11 @@ def _attribute(oid: h5py.h5o.ObjectID, key: str, where: str, limits: ReadLimits)
     if size > limits.max_attribute_bytes:
         raise _Refused(f"{where}: attribute {key!r} of {size} bytes, more than {limits.max_attribute_bytes}")
     dtype = attribute.dtype
-    if h5py.check_dtype(vlen=dtype) is not None and shape not in ((), (1,)):
+    vlen = h5py.check_dtype(vlen=dtype)
+    if vlen is not None and shape not in ((), (1,)):
         raise _Refused(f"{where}: attribute {key!r} must be one value, got shape {shape}")
+    if _nested_variable_length(dtype, vlen):
+        raise _Refused(f"{where}: attribute {key!r} holds variable-length members (not read)")
     value = _attribute_value(attribute, dtype, shape)
     if isinstance(value, h5py.Empty):
         raise _Refused(f"{where}: attribute {key!r} is empty")

@@ -84,3 +84,44 @@ def test_link_count_is_bounded_with_hard_links_to_one_object(tmp_path):
     assert list(read_flight_header(path).parameters) == ["Pitch"]
     with pytest.raises(FlightDataError, match="more than 200 HDF5 links"):
         read_flight_header(path, limits=ReadLimits(max_objects=50, max_links=200))
+
+
+def test_variable_length_members_naming_one_heap_object_are_not_decoded(tmp_path):
+    """A root attribute of a compound type whose 200 variable-length strings all name one 1 MB heap object (the
+    file patched so): 200 MB once decoded from a 1 MB file. It is left out unread."""
+    import struct
+    import tracemalloc
+
+    import h5py
+    import numpy as np
+
+    fields, big = 200, 1_000_003  # a length no other bytes of the file spell
+    dtype = np.dtype([(f"f{i}", h5py.string_dtype()) for i in range(fields)])
+    value = np.zeros((), dtype=dtype)
+    value["f0"] = "B" * big
+    for i in range(1, fields):
+        value[f"f{i}"] = "a"
+    path = tmp_path / "amplified.h5"
+    with h5py.File(path, "w") as f:  # version 1 object headers: no checksum to mend after the patch
+        g = f.create_group("series/Pitch")
+        g.create_dataset("data", data=np.zeros(32))
+        g.attrs.update({"frequency": 8.0, "units": "deg"})
+        f.attrs.create("amplified", value, dtype=dtype)
+    data = bytearray(path.read_bytes())
+    first = data.find(struct.pack("<I", big))  # the first member's descriptor: length, then its heap object's id
+    for i in range(1, fields):
+        at = first + 16 * i
+        assert data[at : at + 4] == struct.pack("<I", 1)
+        data[at : at + 16] = data[first : first + 16]
+    path.write_bytes(bytes(data))
+    with h5py.File(path, "r") as f:  # the patch took: h5py decodes every member as the large string
+        assert len(f.attrs["amplified"][f"f{fields - 1}"]) == big
+    tracemalloc.start()
+    try:
+        header = read_flight_header(path)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 20 * big, peak  # (200 MB before)
+    assert list(header.parameters) == ["Pitch"] and "amplified" not in header.attributes
+    assert any("amplified" in note and "variable-length members" in note for note in header.notes), header.notes

@@ -5,13 +5,14 @@ from __future__ import annotations
 import math
 import select
 from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from datetime import UTC, datetime
 from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar, cast
 
 import orjson
-from sqlalchemy import CursorResult, DateTime, Dialect, Engine, MetaData, create_engine, event, make_url
+from sqlalchemy import Connection, CursorResult, DateTime, Dialect, Engine, MetaData, create_engine, event, make_url
 from sqlalchemy.exc import DBAPIError, DisconnectionError
 from sqlalchemy.orm import DeclarativeBase, Session, sessionmaker
 from sqlalchemy.sql.dml import UpdateBase
@@ -230,6 +231,38 @@ def run_read(function: Callable[..., T], *args: Any) -> T:
                 if attempt == 2 or not error.connection_invalidated:
                     raise
     raise AssertionError("unreachable")
+
+
+@contextmanager
+def one_snapshot(session: Session) -> Iterator[Connection]:
+    """The session's connection, the statements run on it inside this block seeing one snapshot of the data: a read
+    assembled from several statements (a log card and the aircraft's cycle reading) then never mixes the states
+    before and after a commit that lands between them. Outside a transaction (a :func:`run_read` session; SQLite
+    before its first write) it begins one (PostgreSQL ``REPEATABLE READ READ ONLY``) and commits it at the end
+    (a ``COMMIT``, not a ``ROLLBACK``, so psycopg keeps its prepared statements); inside the caller's transaction it
+    leaves that alone."""
+    connection = session.connection()
+    driver = connection.connection.driver_connection
+    if connection.dialect.name == "postgresql":
+        import psycopg
+
+        status = driver.info.transaction_status  # type: ignore[union-attr]
+        idle = driver.autocommit and status == psycopg.pq.TransactionStatus.IDLE  # type: ignore[union-attr]
+        begin = "BEGIN ISOLATION LEVEL REPEATABLE READ READ ONLY"
+    else:
+        idle, begin = not driver.in_transaction, "BEGIN"  # type: ignore[union-attr]
+    if not idle:
+        yield connection
+        return
+    connection.exec_driver_sql(begin)
+    try:
+        yield connection
+    except DBAPIError:
+        raise  # the session's close rolls the connection back (or drops it): run_read's retry sees this error
+    except BaseException:
+        connection.exec_driver_sql("COMMIT")  # a refusal (404): the read ends as a read that answered
+        raise
+    connection.exec_driver_sql("COMMIT")
 
 
 def rows_matched(session: Session, statement: UpdateBase) -> int:

@@ -17,7 +17,7 @@ from sqlalchemy.orm import Session, aliased
 from starlette.requests import Request
 from starlette.responses import Response
 
-from app.db import utcnow
+from app.db import one_snapshot, utcnow
 from app.fleet import log_card
 from app.fleet.schemas import (
     AircraftCreate,
@@ -469,15 +469,15 @@ LOG_CARD_ENTRIES = (
 def get_log_card(session: Session, operator_id: int, component_id: int) -> dict[str, Any]:
     """A component's full history, where it is fitted now and its cycles since new
     (:class:`~app.fleet.schemas.LogCardRead` as JSON values; 404 for another operator's or an unknown component)."""
-    connection = session.connection()
     values = {"operator_id": operator_id, "component_id": component_id}
-    component = connection.execute(OWNED_COMPONENT, values).one_or_none()
-    if component is None:
-        raise not_found("component", component_id)
-    entries = connection.execute(LOG_CARD_ENTRIES, values).all()
-    stints = log_card.component_stints(e for e in entries if e.superseded_by_id is None)
-    fitted = fitted_install(stints)
-    count = component_cycles(session, component, stints)
+    with one_snapshot(session) as connection:  # the entries and the aircraft's latest reading of one state
+        component = connection.execute(OWNED_COMPONENT, values).one_or_none()
+        if component is None:
+            raise not_found("component", component_id)
+        entries = connection.execute(LOG_CARD_ENTRIES, values).all()
+        stints = log_card.component_stints(e for e in entries if e.superseded_by_id is None)
+        fitted = fitted_install(stints)
+        count = component_cycles(session, component, stints)
     return {
         "component": dict(component._mapping),
         "entries": [{name: e._mapping[name] for name in ENTRY_FIELDS} for e in entries],

@@ -297,3 +297,56 @@ def test_entries_dated_in_the_future_are_refused(client, tenant, fleet):
     assert "future" in future.text
     assert log_card(client, tenant, fleet, "C1")["entries"] == []
     assert post(utcnow() + CLOCK_SKEW / 2).status_code == 201  # within the clock-skew margin
+
+
+def test_the_log_card_read_is_one_state_when_a_removal_commits_between_its_statements(
+    db_session, operator_factory, settings
+):
+    """A removal committed (by another connection) just before the log card reads the aircraft's latest cycle
+    reading: the answer is the state before it (fitted, cycles as of the installation) or after it (removed, cycles
+    to the removal), never 'fitted, cycles counted to the removal' (what separate snapshots gave)."""
+    from datetime import timedelta
+
+    from sqlalchemy import event
+
+    from app.db import get_read_engine, get_sessionmaker, run_read
+    from app.fleet import service
+    from app.fleet.tables import LogCardEntry
+    from tests.app.test_processing_fatigue import T0, Fleet
+
+    operator = operator_factory()
+    fleet = Fleet(db_session, operator.id, settings.resolved_storage_dir)
+    strut = fleet.component("S1")
+    install = fleet.entry(strut, "install", T0, 100)
+    committed = []
+
+    def remove_first(_conn, _cursor, statement, *_args) -> None:
+        if "ORDER BY log_card_entries.performed_at DESC" in statement and not committed:  # the latest reading
+            committed.append(True)
+            with get_sessionmaker()() as writer:
+                writer.add(
+                    LogCardEntry(
+                        component_id=strut.id,
+                        event="remove",
+                        aircraft_id=fleet.aircraft.id,
+                        gear_position_id=fleet.positions["MLG-L"].id,
+                        performed_at=T0 + timedelta(days=30),
+                        aircraft_cycles=300,
+                    )
+                )
+                writer.commit()
+
+    engine = get_read_engine()
+    event.listen(engine, "before_cursor_execute", remove_first)
+    try:
+        card = run_read(service.get_log_card, operator.id, strut.id)
+    finally:
+        event.remove(engine, "before_cursor_execute", remove_first)
+    assert committed
+    fitted = {"aircraft_id": fleet.aircraft.id, "position": "MLG-L", "installed_at": T0, "install_entry_id": install.id}
+    assert (card["current_installation"], card["cycles_since_new"]) in (
+        (fitted, 0),
+        (None, 200),
+    ), card
+    after = run_read(service.get_log_card, operator.id, strut.id)
+    assert (after["current_installation"], after["cycles_since_new"]) == (None, 200)

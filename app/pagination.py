@@ -12,6 +12,7 @@ from sqlalchemy import Row, RowMapping, Select, bindparam, func, select
 from sqlalchemy.orm import Session
 
 from app.config import get_settings
+from app.db import one_snapshot
 from app.fields import INT32_MAX
 from app.responses import json_response
 
@@ -124,10 +125,10 @@ def page_of(
 ) -> tuple[dict[str, Any], dict[str, str] | None]:
     """One page of ``query`` run with ``values``: the :class:`Page` body of ``build(row)`` items (JSON values, see
     :func:`app.responses.json_response`) and its headers, ``Link: <…>; rel="next"`` as :func:`paginate` sets it."""
-    connection = session.connection()
-    total = connection.execute(query.count, values).scalar_one()
-    rows = connection.execute(query.page, {**values, "limit": params.limit, "offset": params.offset}).mappings()
-    items = [build(row) for row in rows]
+    with one_snapshot(session) as connection:  # the total and the rows of one state
+        total = connection.execute(query.count, values).scalar_one()
+        rows = connection.execute(query.page, {**values, "limit": params.limit, "offset": params.offset}).mappings()
+        items = [build(row) for row in rows]
     next_url = next_page_url(request, params, len(items), total)
     body = {"items": items, "total": total, "limit": params.limit, "offset": params.offset, "next": next_url}
     return body, {"Link": f'<{next_url}>; rel="next"'} if next_url is not None else None

@@ -169,3 +169,39 @@ def test_read_statements_get_prepared_across_requests(settings, tenant) -> None:
 
     assert max(run_in_session(read) for _ in range(30)) == 0  # the transactional path: never prepared
     assert max(run_read(read) for _ in range(30)) >= 1
+
+
+def test_a_page_total_and_its_rows_are_of_one_state(db_session, operator_factory) -> None:
+    """An aircraft committed (by another connection) between a page's count and its rows: the total counts the
+    rows the page shows (before, the rows saw it and the total did not: 3 items of 'total 2')."""
+    from sqlalchemy import event
+    from starlette.requests import Request
+
+    from app.db import get_read_engine, get_sessionmaker, run_read
+    from app.fleet.service import aircraft_query
+    from app.fleet.tables import Aircraft
+    from app.pagination import PageParams, page_of
+
+    operator = operator_factory()
+    for registration in ("D-AAAA", "D-AAAB"):
+        db_session.add(Aircraft(operator_id=operator.id, registration=registration, msn="1", aircraft_type="A320"))
+    db_session.commit()
+    committed = []
+
+    def add_first(_conn, _cursor, statement, *_args) -> None:
+        if "LIMIT" in statement and not committed:  # the page's rows, after its count
+            committed.append(True)
+            with get_sessionmaker()() as writer:
+                writer.add(Aircraft(operator_id=operator.id, registration="D-AAAC", msn="1", aircraft_type="A320"))
+                writer.commit()
+
+    request = Request({"type": "http", "method": "GET", "path": "/v1/aircraft", "query_string": b"", "headers": []})
+    values = {"operator_id": operator.id, "registration": None, "aircraft_type": None}
+    engine = get_read_engine()
+    event.listen(engine, "before_cursor_execute", add_first)
+    try:
+        body, _ = run_read(page_of, aircraft_query(), values, PageParams(limit=50, offset=0), request, dict)
+    finally:
+        event.remove(engine, "before_cursor_execute", add_first)
+    assert committed
+    assert body["total"] == len(body["items"]) == 2, body

@@ -172,15 +172,21 @@ def record_drawn_truth(scenario, sample: ParameterSample, suite, rate: float, no
     return sim, flight, offset, truth
 
 
+def true_first_contact(sim, offset: float, position: str) -> tuple[np.ndarray, np.ndarray, float]:
+    """The truth of ``position`` on the record's time base: time (s), axle loads, and its first tyre contact (s;
+    the first sample when the gear never touches)."""
+    t_true, true = sim.time + offset, sim.axle_load[position]
+    contact_force = sim.tyre_vertical_force[(position, 1)] + sim.tyre_vertical_force[(position, 2)]
+    touched = np.flatnonzero(contact_force > 0.0)
+    return t_true, true, float(t_true[touched[0]] if touched.size else t_true[0])
+
+
 def band_metrics(sim, offset: float, uncertain, fatigue: FatigueModel) -> dict:
     """Per gear: does the Monte Carlo band (:func:`models.observer.prediction_band`) hold the true first-impact
     peak of each component and the true damage; band width and P50 error relative to the true value."""
     out = {}
     for position in MAIN_GEAR_POSITIONS:
-        t_true, true = sim.time + offset, sim.axle_load[position]
-        contact_force = sim.tyre_vertical_force[(position, 1)] + sim.tyre_vertical_force[(position, 2)]
-        touched = np.flatnonzero(contact_force > 0.0)
-        t_contact = t_true[touched[0]] if touched.size else t_true[0]
+        t_true, true, t_contact = true_first_contact(sim, offset, position)
         nominal = uncertain.nominal.landings[0].gears[position]
         observed = [o.landings[0].gears[position] for o in uncertain.observed]
         entry = {}
@@ -240,12 +246,8 @@ def gear_damage(fatigue: FatigueModel, loads: np.ndarray) -> float:
 
 def gear_metrics(sim, offset: float, observed, position: str, fatigue: FatigueModel) -> dict:
     """Errors of one observed gear against the truth (record time base)."""
-    t_true = sim.time + offset
-    true = sim.axle_load[position]
+    t_true, true, t_contact = true_first_contact(sim, offset, position)
     t_obs, obs = observed.time, observed.axle_load
-    contact_force = sim.tyre_vertical_force[(position, 1)] + sim.tyre_vertical_force[(position, 2)]
-    touched = np.flatnonzero(contact_force > 0.0)
-    t_contact = t_true[touched[0]] if touched.size else t_true[0]
     on_obs = np.stack([np.interp(t_obs, t_true, true[:, k]) for k in range(6)], axis=1)
     result = {}
     for k, component in enumerate(AXLE_LOAD_COMPONENTS):

@@ -171,10 +171,7 @@ def run_scenario(job: tuple[int, dict, int]) -> dict:
     out["failed"] = len(uncertain.observations) - len(uncertain.observed)
     gears = {}
     for position in MAIN_GEAR_POSITIONS:
-        t_true, true = sim.time + offset, sim.axle_load[position]
-        contact_force = sim.tyre_vertical_force[(position, 1)] + sim.tyre_vertical_force[(position, 2)]
-        touched = np.flatnonzero(contact_force > 0.0)
-        t_contact = t_true[touched[0]] if touched.size else t_true[0]
+        t_true, true, t_contact = study.true_first_contact(sim, offset, position)
         nominal = uncertain.nominal.landings[0].gears[position]
         in_true, in_nominal = _window(t_true, t_contact), _window(nominal.time, t_contact)
         true_peaks = [study._signed_peak(true[in_true, k]) for k in range(6)]

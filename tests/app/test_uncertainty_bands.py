@@ -245,6 +245,22 @@ def test_a_component_without_band_rows_has_a_null_band(fleet: Fleet, client, ten
     )
 
 
+def recompute_elsewhere(fleet: Fleet, components) -> None:
+    """The recompute of ``components`` run and committed by another connection (a thread), as a worker would."""
+    from app.db import get_sessionmaker
+    from app.processing.jobs import Claim
+    from app.processing.service import record_recompute
+
+    def recompute() -> None:
+        with get_sessionmaker()() as other:
+            record_recompute(other, Claim(0, None, None, fleet.operator_id, 1), [c.id for c in components])
+            other.commit()
+
+    thread = threading.Thread(target=recompute)
+    thread.start()
+    thread.join(30)
+
+
 def band_record(landing: ObservedLanding):
     """What ``compute_band`` gives for MLG-L of ``landing`` (5 samples), for a band job's record step."""
     from app.uncertainty import service as bands
@@ -268,7 +284,6 @@ def test_a_band_job_racing_a_swap_recompute_leaves_the_new_components_band_compl
     from app.db import get_sessionmaker
     from app.processing.engine import current_versions
     from app.processing.jobs import Claim
-    from app.processing.service import record_recompute
     from app.uncertainty import service as bands
     from app.uncertainty.tables import ComponentBand
     from tests.app.test_processing_fatigue import T0, Fleet
@@ -298,15 +313,7 @@ def test_a_band_job_racing_a_swap_recompute_leaves_the_new_components_band_compl
     def lock_after_the_recompute(session, ids):
         if not raced:
             raced.append(ids)
-
-            def recompute() -> None:
-                with get_sessionmaker()() as other:
-                    record_recompute(other, Claim(0, None, None, fleet.operator_id, 1), [first.id, second.id])
-                    other.commit()
-
-            worker = threading.Thread(target=recompute)
-            worker.start()
-            worker.join(30)
+            recompute_elsewhere(fleet, [first, second])
         real_lock(session, ids)
 
     monkeypatch.setattr(bands, "lock_components", lock_after_the_recompute)
@@ -336,7 +343,6 @@ def test_a_band_job_that_finds_a_lower_component_after_locking_takes_its_locks_a
     from app.db import get_sessionmaker
     from app.processing.fatigue import lock_components
     from app.processing.jobs import Claim
-    from app.processing.service import record_recompute
     from app.uncertainty import service as bands
 
     if db_session.bind.dialect.name != "postgresql":
@@ -369,15 +375,7 @@ def test_a_band_job_that_finds_a_lower_component_after_locking_takes_its_locks_a
     def lock_then_race(session, ids):
         calls.append(list(ids))
         if len(calls) == 1:  # the recompute of the swap commits before the job's first lock ...
-
-            def recompute() -> None:
-                with get_sessionmaker()() as other:
-                    record_recompute(other, Claim(0, None, None, fleet.operator_id, 1), [first.id, second.id])
-                    other.commit()
-
-            thread = threading.Thread(target=recompute)
-            thread.start()
-            thread.join(30)
+            recompute_elsewhere(fleet, [first, second])
             real_lock(session, ids)
             racer = threading.Thread(target=writer, daemon=True)  # ... and the other writer starts after it
             racer.start()

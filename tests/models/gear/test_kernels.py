@@ -14,9 +14,9 @@ from models.gear.simulation import build_touchdown
 D = np.radians
 
 
-@pytest.mark.parametrize("runway", ["even", "synthetic_rough_iso_b"])
-def test_compiled_gear_forces_equal_the_numpy_reference(runway):
-    """tau, every contact wrench, every per-wheel and per-strut output, at each state of a crab-roll touchdown."""
+def crab_roll_states(runway: str):
+    """A 0.25 s crab-roll touchdown integrated at ``h``: its scenario, gear model, forces, ``h`` and every
+    (q, v, a) state along it."""
     scenario = LandingScenario(
         kind="side_load", mass=64500.0, cg_mac=0.25, pitch=D(6.0), roll=D(3.0), yaw=D(4.0), groundspeed=60.0,
         sink_speed=2.5, lateral_speed=1.0, duration=0.25, runway=runway,
@@ -25,6 +25,13 @@ def test_compiled_gear_forces_equal_the_numpy_reference(runway):
     h, states = 5e-4, []
     dynamics = GearDynamics(forces, base_forces)
     integrate(dynamics, q0, v0, scenario.duration, h, lambda i, t, q, v, a: states.append((q, v, a)))
+    return scenario, gear_model, forces, h, states
+
+
+@pytest.mark.parametrize("runway", ["even", "synthetic_rough_iso_b"])
+def test_compiled_gear_forces_equal_the_numpy_reference(runway):
+    """tau, every contact wrench, every per-wheel and per-strut output, at each state of a crab-roll touchdown."""
+    scenario, gear_model, forces, h, states = crab_roll_states(runway)
     # both implementations from fresh relaxation states along the same state sequence, one advance per state
     compiled = GearForces(gear_model, forces.runway, scenario.ambient_temperature)
     reference = GearForces(gear_model, forces.runway, scenario.ambient_temperature, backend="numpy")
@@ -56,15 +63,7 @@ def test_the_python_entry_kernel_is_the_observers_kernel_bit_for_bit(runway):
     touchdown, relaxation and implicit damping on, both give the same bits in every output and state."""
     from models.gear import kernels
 
-    scenario = LandingScenario(
-        kind="side_load", mass=64500.0, cg_mac=0.25, pitch=D(6.0), roll=D(3.0), yaw=D(4.0), groundspeed=60.0,
-        sink_speed=2.5, lateral_speed=1.0, duration=0.25, runway=runway,
-    )  # fmt: skip
-    gear_model, forces, base_forces, q0, v0 = build_touchdown(scenario, load_gear_definition())
-    h, states = 5e-4, []
-    integrate(
-        GearDynamics(forces, base_forces), q0, v0, scenario.duration, h, lambda i, t, q, v, a: states.append((q, v, a))
-    )
+    scenario, gear_model, forces, h, states = crab_roll_states(runway)
     flat = GearForces(gear_model, forces.runway, scenario.ambient_temperature)
     tupled = GearForces(gear_model, forces.runway, scenario.ambient_temperature)
     model, data = gear_model.model, gear_model.data
